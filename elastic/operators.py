@@ -1,0 +1,295 @@
+"""Surface operators of a linear-elastic body loaded by a normal traction.
+
+Conventions (all operators):
+
+* grid of ``shape = (nx, ny)`` cells of size ``dx = Lx/nx``, ``dy = Ly/ny``; array axis 0 is x;
+* ``traction`` q (Pa) pushes the surface into the body; ``displacement`` w (m) is the
+  normal surface displacement in the same direction (positive = away from the substrate);
+* fields are float64 arrays of ``shape``; units SI.
+
+The half-space compliance in Fourier space is ``w_hat = 2 q_hat / (E* |k|)`` with
+``E* = E / (1 - nu^2)`` (Johnson, *Contact Mechanics*, 1985, ch. 3). Kernels are built once,
+on construction, and reused by every call.
+"""
+
+import math
+
+import numpy as np
+import scipy.fft
+import scipy.sparse.linalg
+
+from . import _checks
+
+
+def contact_modulus(young, poisson):
+    """Plane-strain (contact) modulus ``E* = E / (1 - nu^2)`` in Pa."""
+    return young / (1.0 - poisson**2)
+
+
+class _SurfaceOperator:
+    """Grid, material and validation common to all operators."""
+
+    def __init__(self, shape, lengths, young, poisson, workers=None):
+        self.shape = _checks.grid_shape(shape)
+        self.lengths = _checks.grid_lengths(lengths)
+        self.young = _checks.positive("young", young)
+        self.poisson = _checks.poisson_ratio(poisson)
+        self.contact_modulus = contact_modulus(self.young, self.poisson)
+        self.spacing = (self.lengths[0] / self.shape[0], self.lengths[1] / self.shape[1])
+        self.cell_area = self.spacing[0] * self.spacing[1]
+        self.workers = workers
+
+    def _field(self, name, array):
+        return _checks.field(name, array, self.shape)
+
+    def _rfft(self, a, s=None):
+        return scipy.fft.rfft2(a, s=s, workers=self.workers)
+
+    def _irfft(self, a, s):
+        return scipy.fft.irfft2(a, s=s, workers=self.workers)
+
+    def wavevectors(self, shape=None, lengths=None):
+        """Angular wavenumbers ``(kx, ky, |k|)`` in rad/m, in the real-FFT layout."""
+        shape = self.shape if shape is None else shape
+        lengths = self.lengths if lengths is None else lengths
+        kx = 2 * np.pi * np.fft.fftfreq(shape[0], lengths[0] / shape[0])
+        ky = 2 * np.pi * np.fft.rfftfreq(shape[1], lengths[1] / shape[1])
+        kx, ky = np.meshgrid(kx, ky, indexing="ij")
+        return kx, ky, np.hypot(kx, ky)
+
+    @property
+    def _tangential_factor(self):
+        # Boussinesq: u_r = -(1 - 2 nu)(1 + nu) P / (2 pi E r) for a point load P
+        return (1.0 - 2.0 * self.poisson) * (1.0 + self.poisson) / self.young
+
+
+class _PeriodicOperator(_SurfaceOperator):
+    """A periodic operator diagonal in Fourier space, ``w_hat = G(k) q_hat``."""
+
+    def _set_compliance(self, compliance):
+        self.compliance_symbol = compliance
+        with np.errstate(divide="ignore"):
+            self.stiffness_symbol = np.where(compliance > 0, 1.0 / compliance, 0.0)
+
+    def displacement(self, traction):
+        """Normal surface displacement (m) under the normal ``traction`` (Pa)."""
+        q = self._field("traction", traction)
+        return self._irfft(self._rfft(q) * self.compliance_symbol, self.shape)
+
+    def _traction(self, displacement, mean):
+        w_hat = self._rfft(self._field("displacement", displacement))
+        q = self._irfft(w_hat * self.stiffness_symbol, self.shape)
+        if mean is not None:
+            q += mean - q.mean()
+        return q
+
+
+class PeriodicHalfSpace(_PeriodicOperator):
+    """Periodic elastic half-space, ``w_hat(k) = 2 q_hat(k) / (E* |k|)``.
+
+    k = 0 convention (zero mean): the uniform mode carries no displacement, so
+    ``displacement`` returns a zero-mean field and the mean traction is a free
+    parameter of ``traction``. This is an incompressible layer on a rigid support
+    far below (H >> cell size): the rigid-body level is fixed by the support, not by
+    the local load.
+
+    Parameters: ``shape`` (nx, ny) cells; ``lengths`` (Lx, Ly) in m; ``young`` E in Pa;
+    ``poisson`` nu in (-1, 0.5].
+    """
+
+    def __init__(self, shape, lengths, young, poisson, workers=None):
+        super().__init__(shape, lengths, young, poisson, workers)
+        self.kx, self.ky, self.k = self.wavevectors()
+        with np.errstate(divide="ignore"):
+            compliance = np.where(self.k > 0, 2.0 / (self.contact_modulus * self.k), 0.0)
+        self._set_compliance(compliance)
+        # i k / k^2 with the Nyquist rows zeroed (their sign is ambiguous in a real FFT)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k2 = np.where(self.k > 0, self.k**2, np.inf)
+        gx, gy = 1j * self.kx / k2, 1j * self.ky / k2
+        if self.shape[0] % 2 == 0:
+            gx[self.shape[0] // 2, :] = 0.0
+        if self.shape[1] % 2 == 0:
+            gy[:, -1] = 0.0
+        self._tangential_symbols = (gx * self._tangential_factor, gy * self._tangential_factor)
+
+    def traction(self, displacement, mean=0.0):
+        """Normal traction (Pa) producing ``displacement`` (m): ``q_hat = E* |k| w_hat / 2``.
+
+        The mean of ``displacement`` is a rigid-body level and is ignored; the returned
+        traction has mean ``mean`` (Pa).
+        """
+        return self._traction(displacement, float(mean))
+
+    def tangential_displacement(self, traction):
+        """In-plane surface displacement ``(ux, uy)`` (m) under the normal ``traction``.
+
+        ``u_hat = i k (1 - 2 nu)(1 + nu) q_hat / (E |k|^2)``: points move towards the load;
+        zero for an incompressible body (nu = 1/2).
+        """
+        q_hat = self._rfft(self._field("traction", traction))
+        return tuple(self._irfft(q_hat * g, self.shape) for g in self._tangential_symbols)
+
+
+def _layer_shape_factor(x, poisson):
+    """S(kH) of a layer bonded to a rigid base, frictionless top (w = 2 S q / (E* k)).
+
+    ``S = [(3 - 4 nu) sinh 2x - 2x] / [(3 - 4 nu) cosh 2x + 2x^2 + 5 - 12 nu + 8 nu^2]``;
+    S -> 1 for x -> inf, S -> x (1 - 2 nu) / (2 (1 - nu)^2) for x -> 0 (uniaxial strain),
+    S -> 2 x^3 / 3 for nu = 1/2 (thin incompressible layer).
+    """
+    a = 3.0 - 4.0 * poisson
+    c = 5.0 - 12.0 * poisson + 8.0 * poisson**2
+    y = 2.0 * x
+    # sinh(y) - y without cancellation for small y
+    small = y < 0.1
+    ys = np.where(small, y, 0.0)
+    sinh_minus_y = np.where(small, ys**3 / 6 + ys**5 / 120 + ys**7 / 5040, np.sinh(np.minimum(y, 700)) - y)
+    numerator = a * sinh_minus_y + 2.0 * (1.0 - 2.0 * poisson) * y
+    denominator = a * np.cosh(np.minimum(y, 700)) + 2.0 * x**2 + c
+    large = y > 600
+    ratio = np.where(large, 1.0, numerator / np.where(large, 1.0, denominator))
+    return ratio
+
+
+class BondedLayer(_PeriodicOperator):
+    """Periodic elastic layer of ``thickness`` H (m) bonded to a rigid support.
+
+    ``w_hat = 2 S(|k| H) q_hat / (E* |k|)`` with the closed-form S of
+    :func:`_layer_shape_factor` (frictionless loaded surface); S -> 1 as H grows (half-space).
+    The uniform mode is physical here: ``w_mean = q_mean H (1 + nu)(1 - 2 nu) / (E (1 - nu))``
+    (uniaxial strain), zero for nu = 1/2.
+    """
+
+    def __init__(self, shape, lengths, young, poisson, thickness, workers=None):
+        super().__init__(shape, lengths, young, poisson, workers)
+        self.thickness = _checks.positive("thickness", thickness)
+        self.kx, self.ky, self.k = self.wavevectors()
+        nu, H = self.poisson, self.thickness
+        s = _layer_shape_factor(self.k * H, nu)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            compliance = np.where(self.k > 0, 2.0 * s / (self.contact_modulus * self.k), 0.0)
+        compliance[0, 0] = H * (1 + nu) * (1 - 2 * nu) / (self.young * (1 - nu))
+        self._set_compliance(compliance)
+
+    def traction(self, displacement, mean=None):
+        """Normal traction (Pa) producing ``displacement`` (m).
+
+        For nu < 1/2 the mean traction follows from the mean displacement; for an
+        incompressible layer it does not, and ``mean`` (Pa, default 0) sets it.
+        """
+        if self.compliance_symbol[0, 0] == 0.0 and mean is None:
+            mean = 0.0
+        return self._traction(displacement, mean)
+
+
+def _corner_sum(antiderivative, x, y, dx, dy):
+    """Integral over the cell [x - dx/2, x + dx/2] x [y - dy/2, y + dy/2] from corners."""
+    a, b = dx / 2, dy / 2
+    return (antiderivative(x + a, y + b) - antiderivative(x - a, y + b)
+            - antiderivative(x + a, y - b) + antiderivative(x - a, y - b))
+
+
+def _inverse_distance_antiderivative(u, v):
+    """F with d2F/du dv = 1/sqrt(u^2 + v^2), F(0, v) = F(u, 0) = 0 (odd in u and in v)."""
+    au, av = np.abs(u), np.abs(v)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = au * np.arcsinh(av / au) + av * np.arcsinh(au / av)
+    return np.where((au == 0) | (av == 0), 0.0, np.sign(u) * np.sign(v) * f)
+
+
+def _radial_antiderivative(u, v):
+    """F with d2F/du dv = u / (u^2 + v^2): ``u atan(v/u) + (v/2) ln(u^2 + v^2)``."""
+    r2 = u**2 + v**2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.where(u == 0, 0.0, u * np.arctan(v / u)) + np.where(r2 == 0, 0.0, 0.5 * v * np.log(r2))
+    return f
+
+
+def love_influence(x, y, dx, dy, contact_modulus):
+    """Normal displacement (m) at (x, y) per unit pressure (Pa) on one dx-by-dy cell centred
+    at the origin (Love 1929): ``w = (1 / (pi E*)) int_cell dA' / |r - r'|``."""
+    return _corner_sum(_inverse_distance_antiderivative, x, y, dx, dy) / (np.pi * contact_modulus)
+
+
+class FreeHalfSpace(_SurfaceOperator):
+    """Isolated (non-periodic) elastic half-space: the Boussinesq convolution
+    ``w(r) = (1 / (pi E*)) int q(r') / |r - r'| dA'`` of a traction that vanishes outside
+    the grid, with q piecewise constant on the cells.
+
+    Computed exactly for that traction (no periodic images) with real FFTs on the
+    zero-padded doubled grid (Hockney): the kernel is Love's influence coefficient of a
+    uniformly loaded cell, wrapped onto the doubled grid and transformed once.
+    """
+
+    def __init__(self, shape, lengths, young, poisson, workers=None):
+        super().__init__(shape, lengths, young, poisson, workers)
+        nx, ny = self.shape
+        dx, dy = self.spacing
+        self.padded_shape = (2 * nx, 2 * ny)
+        ix = np.arange(2 * nx)
+        iy = np.arange(2 * ny)
+        x = np.where(ix <= nx, ix, ix - 2 * nx) * dx
+        y = np.where(iy <= ny, iy, iy - 2 * ny) * dy
+        x, y = np.meshgrid(x, y, indexing="ij")
+        self._kernel = self._rfft(love_influence(x, y, dx, dy, self.contact_modulus))
+        c = -self._tangential_factor / (2 * np.pi)
+        self._tangential_kernels = (
+            self._rfft(c * _corner_sum(_radial_antiderivative, x, y, dx, dy)),
+            self._rfft(c * _corner_sum(_radial_antiderivative, y.T, x.T, dy, dx).T),
+        )
+        self._preconditioner = None
+        self.last_iterations = 0
+
+    def _convolve(self, q, kernel_hat):
+        nx, ny = self.shape
+        return self._irfft(self._rfft(q, s=self.padded_shape) * kernel_hat, self.padded_shape)[:nx, :ny]
+
+    def displacement(self, traction):
+        """Normal surface displacement (m) under the normal ``traction`` (Pa)."""
+        return self._convolve(self._field("traction", traction), self._kernel)
+
+    def tangential_displacement(self, traction):
+        """In-plane displacement ``(ux, uy)`` (m): ``u = -(1 - 2nu)(1 + nu)/(2 pi E) int q (r - r')/|r - r'|^2 dA'``
+        (points move towards the load; zero for nu = 1/2)."""
+        q = self._field("traction", traction)
+        return tuple(self._convolve(q, kern) for kern in self._tangential_kernels)
+
+    def traction(self, displacement, rtol=1e-10, maxiter=500, x0=None):
+        """Traction (Pa) on the grid whose displacement is ``displacement`` (m) on the grid.
+
+        Solves ``G q = w`` by conjugate gradients (G is symmetric positive definite),
+        preconditioned by the periodic stiffness ``E* |k| / 2``; ``x0`` warm-starts it.
+        The iteration count is left in ``last_iterations``. Raises ``RuntimeError`` if the
+        relative residual does not reach ``rtol`` within ``maxiter`` iterations.
+        """
+        w = self._field("displacement", displacement)
+        n = w.size
+        if self._preconditioner is None:
+            stiff = PeriodicHalfSpace(self.shape, self.lengths, self.young, self.poisson).stiffness_symbol
+            # the uniform mode gets the stiffness of the longest wave in the box
+            stiff[0, 0] = self.contact_modulus * math.pi / max(self.lengths)
+            self._preconditioner = stiff
+        shape = self.shape
+
+        def matvec(v):
+            return self.displacement(v.reshape(shape)).ravel()
+
+        def precondition(v):
+            return self._irfft(self._rfft(v.reshape(shape)) * self._preconditioner, shape).ravel()
+
+        A = scipy.sparse.linalg.LinearOperator((n, n), matvec=matvec, dtype=np.float64)
+        M = scipy.sparse.linalg.LinearOperator((n, n), matvec=precondition, dtype=np.float64)
+        count = [0]
+
+        def callback(_):
+            count[0] += 1
+
+        x0 = None if x0 is None else self._field("x0", x0).ravel()
+        q, info = scipy.sparse.linalg.cg(A, w.ravel(), x0=x0, rtol=rtol, atol=0.0,
+                                         maxiter=maxiter, M=M, callback=callback)
+        self.last_iterations = count[0]
+        if info != 0:
+            raise RuntimeError(f"FreeHalfSpace.traction: conjugate gradients did not reach "
+                               f"rtol={rtol} in maxiter={maxiter} iterations")
+        return q.reshape(shape)
