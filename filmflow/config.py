@@ -1,0 +1,451 @@
+"""Run configuration: one frozen dataclass per TOML section, validated on construction.
+
+A configuration file is TOML; every key is optional and takes the default written here.
+SI units everywhere (Pa, m, s, N). ``Config.from_toml(path)`` reads and validates a file,
+``Config.to_toml()`` writes the complete commented file back, and the two round-trip::
+
+    >>> cfg = Config.from_dict({"domain": {"cells": 64}})
+    >>> Config.from_toml_string(cfg.to_toml()) == cfg
+    True
+
+Every bad value raises ``ValueError`` naming ``section.key``, the value and the allowed range;
+unknown sections and keys are errors too (with the near miss suggested), so a typo never
+silently falls back to a default. Cross checks between sections (pillar resolution, contact
+spot inside the domain, array inside the domain) run on the whole ``Config`` before any work.
+
+The sections ``wetting`` and ``defect`` are reserved for the dewetting issue: their keys are
+validated and written, but nothing in the current numerics reads them.
+"""
+
+import dataclasses
+import difflib
+import json
+import math
+import pathlib
+import textwrap
+import tomllib
+from dataclasses import dataclass, field, fields
+
+from elastic.reference import hertz_contact_radius, hertz_peak_pressure
+
+# Cells required across the smooth pillar edge s_p for the topography to be resolved.
+CELLS_PER_EDGE = 4
+# The domain half width must exceed this multiple of the Hertz contact radius: the outer
+# boundary (p = 0) has to lie where the film is thick.
+DOMAIN_OVER_CONTACT = 1.5
+
+
+def _param(default, unit, doc, *, low=None, high=None, low_open=True, high_open=False,
+           allow_inf=False, choices=None, even=False):
+    """A config key: default, unit and meaning (written as the TOML comment), allowed range.
+
+    ``low``/``high`` bound numbers (open or closed ends); ``allow_inf`` admits +inf (e.g. a
+    flat substrate's period); ``choices`` lists allowed strings; ``even`` requires an even int.
+    """
+    return field(default=default, metadata=dict(unit=unit, doc=doc, low=low, high=high, low_open=low_open,
+                                                 high_open=high_open, allow_inf=allow_inf, choices=choices,
+                                                 even=even))
+
+
+def _range_text(meta):
+    if meta["choices"]:
+        return "one of " + ", ".join(repr(c) for c in meta["choices"])
+    lo, hi = meta["low"], meta["high"]
+    left = "(" if meta["low_open"] or lo is None else "["
+    right = ")" if meta["high_open"] or hi is None else "]"
+    hi_text = "inf" if hi is None else f"{hi:g}"
+    if meta["allow_inf"] and hi is None:
+        right = "]"
+    return f"{left}{'-inf' if lo is None else f'{lo:g}'}, {hi_text}{right}"
+
+
+def _coerce(section, f, value):
+    """Check one value against its field's type and range; return it in canonical form."""
+    meta, name = f.metadata, f"{section}.{f.name}"
+    kind = f.type
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise ValueError(f"{name} must be true or false, got {value!r}")
+        return value
+    if kind is str:
+        if not isinstance(value, str) or value not in meta["choices"]:
+            raise ValueError(f"{name} = {value!r} is not allowed; use {_range_text(meta)}")
+        return value
+    if kind is tuple:
+        # the only list-valued key: the disjoining-pressure exponents [n, m]
+        if (not isinstance(value, (list, tuple)) or len(value) != 2
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+            raise ValueError(f"{name} must be a pair of numbers [n, m], got {value!r}")
+        return tuple(float(v) for v in value)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{name} must be a number ({meta['unit']}), got {value!r}")
+    if kind is int:
+        if isinstance(value, float):
+            raise ValueError(f"{name} must be an integer, got {value!r}")
+        if meta["even"] and value % 2:
+            raise ValueError(f"{name} must be an even integer, got {value!r}")
+    else:
+        value = float(value)
+    if math.isnan(value) or (math.isinf(value) and not (meta["allow_inf"] and value > 0)):
+        raise ValueError(f"{name} = {value!r} is not allowed; allowed range {_range_text(meta)} {meta['unit']}")
+    lo, hi = meta["low"], meta["high"]
+    bad_lo = lo is not None and (value <= lo if meta["low_open"] else value < lo)
+    bad_hi = hi is not None and (value >= hi if meta["high_open"] else value > hi)
+    if bad_lo or bad_hi:
+        raise ValueError(f"{name} = {value!r} is out of range; allowed {_range_text(meta)} {meta['unit']}")
+    return value
+
+
+class _Section:
+    """Validation shared by the section dataclasses: type and range of every field from its
+    metadata, then the section's own ``_check`` (relations between its keys)."""
+
+    name = ""
+
+    def __post_init__(self):
+        for f in fields(self):
+            object.__setattr__(self, f.name, _coerce(self.name, f, getattr(self, f.name)))
+        self._check()
+
+    def _check(self):
+        pass
+
+
+@dataclass(frozen=True)
+class ElastomerConfig(_Section):
+    """``[elastomer]``: the soft sphere (paper: E = 1.365 MPa, nu = 0.499)."""
+
+    name = "elastomer"
+    young: float = _param(1.365e6, "Pa", "Young's modulus E", low=0)
+    poisson: float = _param(0.499, "", "Poisson ratio nu", low=-1, high=0.5)
+    radius: float = _param(0.56e-3, "m", "sphere radius R (0.56 mm keeps the paper's p0 = 145 kPa at a = 70 um)",
+                           low=0)
+    rigid: bool = _param(False, "", "rigid sphere (no elastic deformation; Taylor squeeze film)")
+    operator: str = _param("free", "", "elastic surface operator: free half-space or periodic cell",
+                           choices=("free", "periodic"))
+
+    @property
+    def contact_modulus(self):
+        """``E* = E / (1 - nu^2)`` (Pa)."""
+        return self.young / (1.0 - self.poisson**2)
+
+
+@dataclass(frozen=True)
+class LiquidConfig(_Section):
+    """``[liquid]``: the film (paper: eta = 0.2646 Pa s)."""
+
+    name = "liquid"
+    viscosity: float = _param(0.2646, "Pa s", "dynamic viscosity eta", low=0)
+
+
+@dataclass(frozen=True)
+class SubstrateConfig(_Section):
+    """``[substrate]``: square pillar array centred on the origin (paper eqs 3-4); ``period = inf``
+    is a flat substrate (the other keys are then unused)."""
+
+    name = "substrate"
+    period: float = _param(math.inf, "m", "pillar period d_p (inf = flat substrate)", low=0, allow_inf=True)
+    pillar_radius: float = _param(3.5e-6, "m", "pillar radius r_p", low=0)
+    pillar_height: float = _param(1e-6, "m", "pillar height h_p", low=0)
+    edge_width: float = _param(2.5e-6, "m", "width s_p of the smoothed pillar edge", low=0)
+    rows: int = _param(10, "", "pillar rows (= columns), even so that the origin is a unit-cell centre",
+                       low=2, low_open=False, even=True)
+
+    @property
+    def flat(self):
+        return math.isinf(self.period)
+
+    def _check(self):
+        if not self.flat and self.pillar_radius + self.edge_width / 2 > self.period / 2:
+            raise ValueError(
+                f"substrate: pillars overlap: pillar_radius + edge_width/2 = "
+                f"{self.pillar_radius + self.edge_width / 2:g} m exceeds period/2 = {self.period / 2:g} m; "
+                f"use a larger period or smaller pillars")
+
+
+@dataclass(frozen=True)
+class LoadConfig(_Section):
+    """``[load]``: constant normal force on the sphere (the experiment's dead load)."""
+
+    name = "load"
+    force: float = _param(1.5e-3, "N", "normal force F (1.5 mN: Hertz a = 70 um, p0 = 145 kPa at the defaults)",
+                          low=0)
+
+
+@dataclass(frozen=True)
+class DomainConfig(_Section):
+    """``[domain]``: the square ``[-L, L]^2`` of the film, ``cells`` per side of the full square;
+    ``symmetry = "quarter"`` solves ``[0, L]^2`` (``cells/2`` per side) with mirror planes."""
+
+    name = "domain"
+    half_width: float = _param(1.75e-4, "m", "half width L of the square domain [-L, L]^2", low=0)
+    cells: int = _param(128, "", "cells per side of the full domain", low=4, low_open=False, even=True)
+    symmetry: str = _param("none", "", "solve the full square or one quarter with mirror planes",
+                           choices=("none", "quarter"))
+
+    @property
+    def dx(self):
+        """Cell size (m), the same in x and y."""
+        return 2 * self.half_width / self.cells
+
+
+@dataclass(frozen=True)
+class TimeConfig(_Section):
+    """``[time]``: the run from t = 0 to ``end`` with adaptive steps in [dt_min, dt_max]."""
+
+    name = "time"
+    end: float = _param(10.0, "s", "end time of the run", low=0)
+    initial_gap: float = _param(0.3e-6, "m", "start = undeformed: gap at the apex; start = hertz: film thickness "
+                                "inside the contact", low=0)
+    start: str = _param("hertz", "", "initial state: undeformed sphere or Hertz contact with a uniform film",
+                        choices=("undeformed", "hertz"))
+    dt_initial: float = _param(1e-6, "s", "first time step", low=0)
+    dt_min: float = _param(1e-12, "s", "smallest step before the run stops with an error", low=0)
+    dt_max: float = _param(1.0, "s", "largest step", low=0)
+
+    def _check(self):
+        if not self.dt_min <= self.dt_initial <= self.dt_max:
+            raise ValueError(f"time: need dt_min <= dt_initial <= dt_max, got dt_min = {self.dt_min:g}, "
+                             f"dt_initial = {self.dt_initial:g}, dt_max = {self.dt_max:g} s")
+
+
+@dataclass(frozen=True)
+class OutputConfig(_Section):
+    """``[output]``: diagnostics.csv gets a row every accepted step; field snapshots less often."""
+
+    name = "output"
+    every: int = _param(10, "", "write a field snapshot every N accepted steps (and at the end)",
+                        low=1, low_open=False)
+
+
+@dataclass(frozen=True)
+class SolverConfig(_Section):
+    """``[solver]``: the fixed-point iteration of one implicit step and its linear solves."""
+
+    name = "solver"
+    tolerance: float = _param(1e-8, "", "relative tolerance that stops the fixed-point iteration", low=0, high=1,
+                              high_open=True)
+    max_iterations: int = _param(60, "", "fixed-point iterations before the step is rejected", low=1,
+                                 low_open=False)
+    anderson_depth: int = _param(6, "", "Anderson mixing depth (0 = plain fixed point)", low=0, low_open=False)
+    linear_tolerance: float = _param(1e-10, "", "relative tolerance of the linear solves", low=0, high=1,
+                                     high_open=True)
+
+
+@dataclass(frozen=True)
+class WettingConfig(_Section):
+    """``[wetting]`` (reserved, not used yet): disjoining pressure
+    ``Pi(h) = B [(h*/h)^n - (h*/h)^m]``, ``B = (n-1)(m-1) W / ((n-m) h*)``."""
+
+    name = "wetting"
+    enabled: bool = _param(False, "", "partial wetting by a disjoining pressure (not implemented yet)")
+    contact_angle: float = _param(30.0, "deg", "equilibrium contact angle theta", low=0, high=180, high_open=True)
+    surface_tension: float = _param(0.022, "N/m", "liquid surface tension gamma_L", low=0)
+    precursor: float = _param(20e-9, "m", "precursor (dry) film thickness h*", low=0)
+    exponents: tuple = _param((3.0, 2.0), "", "exponents [n, m] of Pi, n > m > 1")
+    adhesion_energy: float = _param(0.0, "J/m^2", "spreading energy W; 0 = gamma_L (1 - cos theta)", low=0,
+                                    low_open=False)
+
+    @property
+    def spreading_energy(self):
+        """``W`` (J/m^2): ``adhesion_energy`` if set, else ``gamma_L (1 - cos theta)``."""
+        if self.adhesion_energy > 0:
+            return self.adhesion_energy
+        return self.surface_tension * (1.0 - math.cos(math.radians(self.contact_angle)))
+
+    def _check(self):
+        n, m = self.exponents
+        if not n > m > 1:
+            raise ValueError(f"wetting.exponents = [{n:g}, {m:g}] not allowed; need n > m > 1 "
+                             f"(the integral of Pi from h* to infinity must be finite)")
+
+
+@dataclass(frozen=True)
+class DefectConfig(_Section):
+    """``[defect]`` (reserved, not used yet): a chemical defect at the origin, a disc with a
+    larger contact angle that seeds nucleation."""
+
+    name = "defect"
+    enabled: bool = _param(False, "", "a nucleation defect at the origin (not implemented yet)")
+    radius: float = _param(6e-6, "m", "defect radius", low=0)
+    contact_angle: float = _param(60.0, "deg", "contact angle on the defect", low=0, high=180, high_open=True)
+    edge_width: float = _param(2e-6, "m", "width of the smoothed defect edge", low=0)
+
+
+SECTIONS = {cls.name: cls for cls in (ElastomerConfig, LiquidConfig, SubstrateConfig, LoadConfig, DomainConfig,
+                                      TimeConfig, OutputConfig, SolverConfig, WettingConfig, DefectConfig)}
+
+
+def _unknown(kind, name, allowed):
+    near = difflib.get_close_matches(name, allowed, n=1)
+    hint = f" (did you mean {near[0]!r}?)" if near else ""
+    return ValueError(f"unknown {kind} {name!r}{hint}; allowed: {', '.join(allowed)}")
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole run configuration; sections as attributes (``cfg.domain.cells``)."""
+
+    elastomer: ElastomerConfig = field(default_factory=ElastomerConfig)
+    liquid: LiquidConfig = field(default_factory=LiquidConfig)
+    substrate: SubstrateConfig = field(default_factory=SubstrateConfig)
+    load: LoadConfig = field(default_factory=LoadConfig)
+    domain: DomainConfig = field(default_factory=DomainConfig)
+    time: TimeConfig = field(default_factory=TimeConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
+    wetting: WettingConfig = field(default_factory=WettingConfig)
+    defect: DefectConfig = field(default_factory=DefectConfig)
+
+    def __post_init__(self):
+        for f in fields(self):
+            if not isinstance(getattr(self, f.name), SECTIONS[f.name]):
+                raise ValueError(f"section {f.name!r} must be a {SECTIONS[f.name].__name__}")
+        self._check()
+
+    # -- derived scales ------------------------------------------------------------------------
+
+    @property
+    def hertz_contact_radius(self):
+        """Hertz contact radius ``a = (3 F R / (4 E*))^(1/3)`` (m) of the dry sphere."""
+        return hertz_contact_radius(self.load.force, self.elastomer.radius, self.elastomer.contact_modulus)
+
+    @property
+    def hertz_peak_pressure(self):
+        """Hertz peak pressure ``p0 = 2 E* a / (pi R)`` (Pa)."""
+        return hertz_peak_pressure(self.hertz_contact_radius, self.elastomer.radius, self.elastomer.contact_modulus)
+
+    def _check(self):
+        s, d = self.substrate, self.domain
+        if not s.flat:
+            cells_across = s.edge_width / d.dx
+            if cells_across < CELLS_PER_EDGE:
+                need = 2 * math.ceil(CELLS_PER_EDGE * d.half_width / s.edge_width)
+                raise ValueError(
+                    f"the grid does not resolve the pillars: domain.cells = {d.cells} over 2*half_width = "
+                    f"{2 * d.half_width:g} m gives dx = {d.dx:g} m, {cells_across:.2f} cells across "
+                    f"substrate.edge_width = {s.edge_width:g} m (need >= {CELLS_PER_EDGE}); "
+                    f"use domain.cells >= {need}, a smaller domain.half_width or a wider edge_width")
+            if s.rows * s.period > 2 * d.half_width * (1 + 1e-12):
+                raise ValueError(
+                    f"the pillar array does not fit the domain: substrate.rows * period = {s.rows} * {s.period:g} = "
+                    f"{s.rows * s.period:g} m > 2 * domain.half_width = {2 * d.half_width:g} m; "
+                    f"use fewer rows or a larger half_width")
+        if not self.elastomer.rigid:
+            a = self.hertz_contact_radius
+            if d.half_width <= DOMAIN_OVER_CONTACT * a:
+                raise ValueError(
+                    f"the domain is too small for the contact: domain.half_width = {d.half_width:g} m must exceed "
+                    f"{DOMAIN_OVER_CONTACT} x the Hertz contact radius a = {a:g} m (load.force = {self.load.force:g} N, "
+                    f"elastomer.radius = {self.elastomer.radius:g} m); use half_width > "
+                    f"{DOMAIN_OVER_CONTACT * a:.3g} m or a smaller force")
+        if self.wetting.enabled and self.time.initial_gap <= self.wetting.precursor:
+            raise ValueError(f"time.initial_gap = {self.time.initial_gap:g} m must exceed wetting.precursor = "
+                             f"{self.wetting.precursor:g} m")
+
+    # -- dictionaries and TOML ------------------------------------------------------------------
+
+    @classmethod
+    def from_dict(cls, data):
+        """Build from ``{section: {key: value}}``; missing keys take their defaults."""
+        if not isinstance(data, dict):
+            raise ValueError(f"a configuration must be a table of sections, got {type(data).__name__}")
+        sections = {}
+        for name, values in data.items():
+            if name not in SECTIONS:
+                raise _unknown("section", name, list(SECTIONS))
+            if not isinstance(values, dict):
+                raise ValueError(f"[{name}] must be a table of keys, got {values!r}")
+            keys = [f.name for f in fields(SECTIONS[name])]
+            for key in values:
+                if key not in keys:
+                    raise _unknown(f"key in [{name}]", key, keys)
+            sections[name] = SECTIONS[name](**values)
+        return cls(**sections)
+
+    @classmethod
+    def from_toml_string(cls, text, source="<string>"):
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as err:
+            raise ValueError(f"{source}: not valid TOML: {err}") from None
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_toml(cls, path):
+        """Read and validate a TOML file; errors name the file."""
+        path = pathlib.Path(path)
+        try:
+            text = path.read_text()
+        except OSError as err:
+            raise ValueError(f"cannot read the configuration {str(path)!r}: {err.strerror}") from None
+        try:
+            return cls.from_toml_string(text, source=str(path))
+        except ValueError as err:
+            msg = str(err)
+            raise ValueError(msg if msg.startswith(str(path)) else f"{path}: {msg}") from None
+
+    def to_dict(self):
+        return {f.name: dataclasses.asdict(getattr(self, f.name)) for f in fields(self)}
+
+    def updated(self, changes):
+        """A new Config with ``{section: {key: value}}`` merged over this one (validated)."""
+        data = self.to_dict()
+        for name, values in changes.items():
+            if name not in data:
+                raise _unknown("section", name, list(SECTIONS))
+            data[name] = {**data[name], **values}
+        return Config.from_dict(data)
+
+    def to_toml(self, header="filmflow configuration"):
+        """The complete configuration as commented TOML (units, meaning and range per key)."""
+        lines = [f"# {header}. SI units (Pa, m, s, N). Every key is optional: a missing key",
+                 "# takes its default, an unknown key is an error."]
+        for f in fields(self):
+            section = getattr(self, f.name)
+            doc = " ".join(type(section).__doc__.replace("``", "").split())
+            lines += [""] + textwrap.wrap(doc, 95, initial_indent="# ", subsequent_indent="# ")
+            lines.append(f"[{f.name}]")
+            for key in fields(section):
+                meta = key.metadata
+                unit = f"[{meta['unit']}] " if meta["unit"] else ""
+                allowed = "" if key.type in (bool, tuple) else f"; allowed {_range_text(meta)}"
+                lines.append(f"# {unit}{meta['doc']}{allowed}")
+                lines.append(f"{key.name} = {_toml_value(getattr(section, key.name))}")
+        return "\n".join(lines) + "\n"
+
+
+def _toml_value(value):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, tuple):
+        return "[" + ", ".join(_toml_value(int(v) if float(v).is_integer() else v) for v in value) + "]"
+    if isinstance(value, float) and math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    return repr(value)
+
+
+def load_config(path):
+    """``Config.from_toml(path)``."""
+    return Config.from_toml(path)
+
+
+def demo_config():
+    """The built-in demo (``filmflow demo``): squeeze-out from a Hertz start onto a pillar array,
+    scaled down to run in about a minute. The one place to tune the demo.
+
+    a = 35 um with R = 0.28 mm keeps the paper's contact pressure (a/R = 0.125, p0 = 145 kPa);
+    F = 4 E* a^3 / (3 R) = 0.37 mN. d_p = 25 um (force per pillar above F1 in the paper); the
+    edge is widened to 5 um so that 128 cells over 160 um (dx = 1.25 um) resolve it, and the
+    quarter domain (64^2 cells) halves the work twice.
+    """
+    return Config.from_dict({
+        "elastomer": {"radius": 0.28e-3},
+        "load": {"force": 3.7e-4},
+        "substrate": {"period": 25e-6, "rows": 6, "edge_width": 5e-6},
+        "domain": {"half_width": 80e-6, "cells": 128, "symmetry": "quarter"},
+        "time": {"end": 1.0, "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-5, "dt_max": 0.1},
+        "output": {"every": 5},
+    })
