@@ -1,0 +1,181 @@
+"""Scalar diagnostics of a film state: the columns of ``diagnostics.csv``.
+
+Functions take the grid (``x``, ``y`` cell centres in m, ``cell_area`` m^2, ``weight`` = 1, or
+4 for the quarter domain ``[0, L]^2``, ``symmetry``), the substrate topography (m) and a
+:class:`~filmflow.state.FilmState`; nothing here touches the solver. Full-plane integrals are
+``weight * cell_area * sum``.
+
+Dry region: cells on the base plane (not on a pillar top, where ``z_topo > 1%`` of the highest
+pillar) with ``h < threshold``. The threshold is ``2 h*`` (twice the precursor thickness) when
+wetting is enabled and 0 otherwise, so that without a disjoining pressure nothing is ever
+called dry (``A_dry = 0``, ``r_cl = 0``).
+"""
+
+import math
+
+import numpy as np
+
+COLUMNS = ("time", "dt", "apex_position", "load", "h_center", "h_min", "p_center", "contact_radius", "A_dry",
+           "r_cl_axis", "r_cl_diagonal", "fixed_point_iterations", "fixed_point_residual", "volume",
+           "outflow_total")
+"""Column order of diagnostics.csv (SI units: s, s, m, N, m, m, Pa, m, m^2, m, m, -, -, m^3, m^3)."""
+
+UNITS = dict(time="s", dt="s", apex_position="m", load="N", h_center="m", h_min="m", p_center="Pa",
+             contact_radius="m", A_dry="m^2", r_cl_axis="m", r_cl_diagonal="m", fixed_point_iterations="1",
+             fixed_point_residual="1", volume="m^3", outflow_total="m^3")
+
+# Fraction of the peak film pressure that marks the edge of the contact spot.
+CONTACT_EDGE_FRACTION = 0.01
+# Fraction of the pillar height above which a cell counts as a pillar top.
+PILLAR_TOP_FRACTION = 0.01
+# Dry threshold in units of the precursor thickness h* (wetting enabled).
+DRY_OVER_PRECURSOR = 2.0
+
+
+def dry_threshold(config):
+    """Film thickness (m) below which the base plane counts as dry: ``2 h*`` with wetting,
+    else 0 (no dry region without a disjoining pressure)."""
+    return DRY_OVER_PRECURSOR * config.wetting.precursor if config.wetting.enabled else 0.0
+
+
+def integral(grid, a):
+    """Full-plane integral ``weight * cell_area * sum(a)`` of a cell field."""
+    return float(grid.weight * grid.cell_area * np.sum(a))
+
+
+def _near_zero(c):
+    """Indices of the cells adjacent to the coordinate 0 (two for the full square, one for the
+    quarter, whose first cell centre is dx/2 from the mirror plane)."""
+    c = np.asarray(c)
+    d = np.abs(c)
+    return np.flatnonzero(d <= d.min() * (1 + 1e-9))
+
+
+def center_value(grid, a):
+    """Value at the origin: mean of the 2x2 cells around it (symmetry none), the corner cell
+    (quarter)."""
+    i, j = _near_zero(grid.x), _near_zero(grid.y)
+    return float(np.asarray(a)[np.ix_(i, j)].mean())
+
+
+def axis_profile(grid, a):
+    """``(r, a(r, 0))``: cell-centre distances ``x > 0`` along the positive x axis and the field
+    averaged over the row(s) adjacent to y = 0."""
+    j = _near_zero(grid.y)
+    row = np.asarray(a)[:, j].mean(axis=1)
+    keep = grid.x > 0
+    return grid.x[keep], row[keep]
+
+
+def diagonal_profile(grid, a):
+    """``(r, a)`` along the ray y = x from the origin: the diagonal cells of the first quadrant
+    (the grid is square: dx = dy), ``r = hypot(x, y)``."""
+    i0 = int(np.searchsorted(grid.x, 0.0))
+    j0 = int(np.searchsorted(grid.y, 0.0))
+    n = min(len(grid.x) - i0, len(grid.y) - j0)
+    k = np.arange(n)
+    return np.hypot(grid.x[i0 + k], grid.y[j0 + k]), np.asarray(a)[i0 + k, j0 + k]
+
+
+def _crossing(r, a, level, k):
+    """Linear interpolation of where ``a`` passes ``level`` between samples k-1 and k."""
+    return float(r[k - 1] + (r[k] - r[k - 1]) * (level - a[k - 1]) / (a[k] - a[k - 1]))
+
+
+def first_wet_point(r, h, topography, threshold, top_cut):
+    """Distance (m) along a sampled ray ``r`` to the first point that is not dry, i.e. where
+    ``h`` rises through ``threshold`` or the ground rises through ``top_cut`` onto a pillar
+    top, each interpolated linearly in its own variable (the nearer crossing wins); 0 when the
+    first sample is not dry, ``r[-1]`` when the whole ray is dry."""
+    wet = (h >= threshold) | (topography > top_cut)
+    if len(r) == 0 or wet[0]:
+        return 0.0
+    k = int(np.argmax(wet))
+    if not wet[k]:
+        return float(r[-1])
+    hits = []
+    if h[k] >= threshold:
+        hits.append(_crossing(r, h, threshold, k))
+    if topography[k] > top_cut:
+        hits.append(_crossing(r, topography, top_cut, k))
+    return min(hits)
+
+
+def contact_radius(grid, p):
+    """Radius (m) where the film pressure along y = 0 first falls below 1% of its maximum
+    beyond the maximum, linearly interpolated; 0 for no positive pressure, NaN when it never
+    falls that low inside the domain (the domain is too small)."""
+    r, line = axis_profile(grid, p)
+    peak_index = int(np.argmax(line))
+    peak = line[peak_index]
+    if not peak > 0:
+        return 0.0
+    g = line[peak_index:] - CONTACT_EDGE_FRACTION * peak
+    below = np.flatnonzero(g < 0)
+    if below.size == 0:
+        return math.nan
+    k = peak_index + below[0]  # >= 1: the peak itself is above the cut
+    return float(r[k - 1] + (r[k] - r[k - 1]) * (line[k - 1] - CONTACT_EDGE_FRACTION * peak) / (line[k - 1] - line[k]))
+
+
+def _top_cut(topography):
+    """Height (m) above which a cell is a pillar top (inf on a flat substrate)."""
+    top = float(np.max(topography)) if np.size(topography) else 0.0
+    return PILLAR_TOP_FRACTION * top if top > 0 else math.inf
+
+
+def dry_mask(h, topography, threshold):
+    """Boolean mask of dry base-plane cells: ``h < threshold`` and not on a pillar top."""
+    return (np.asarray(h) < threshold) & ~(np.asarray(topography) > _top_cut(topography))
+
+
+def contact_line_radii(grid, h, topography, threshold):
+    """``(r_cl_axis, r_cl_diagonal)`` (m): distance from the origin to the first non-dry point
+    along y = 0 and along y = x (see :func:`first_wet_point`); 0 when the origin is not dry."""
+    if threshold <= 0 or not center_value(grid, dry_mask(h, topography, threshold)) == 1:
+        return 0.0, 0.0
+    cut = _top_cut(topography)
+    radii = []
+    for profile in (axis_profile, diagonal_profile):
+        r, hr = profile(grid, h)
+        _, zr = profile(grid, topography)
+        radii.append(first_wet_point(r, hr, zr, threshold, cut))
+    return tuple(radii)
+
+
+def diagnostics_row(grid, topography, state, result=None, outflow_total=0.0, dry_threshold=0.0):
+    """The diagnostics.csv row of ``state`` (dict keyed by :data:`COLUMNS`).
+
+    ``result`` is the :class:`~filmflow.state.StepResult` that produced the state (None for the
+    initial state: dt, iterations and residual 0); ``outflow_total`` the cumulative liquid
+    volume (m^3) that has left through the open boundary, so that ``volume + outflow_total``
+    stays the initial volume; ``dry_threshold`` as returned by :func:`dry_threshold`.
+    """
+    h, p, q = state.h, state.p, state.q
+    r_axis, r_diag = contact_line_radii(grid, h, topography, dry_threshold)
+    row = dict(
+        time=float(state.time),
+        dt=float(result.dt) if result is not None else 0.0,
+        apex_position=float(state.apex),
+        load=integral(grid, q),
+        h_center=center_value(grid, h),
+        h_min=float(np.min(h)),
+        p_center=center_value(grid, p),
+        contact_radius=contact_radius(grid, p),
+        A_dry=integral(grid, dry_mask(h, topography, dry_threshold)),
+        r_cl_axis=r_axis,
+        r_cl_diagonal=r_diag,
+        fixed_point_iterations=int(result.iterations) if result is not None else 0,
+        fixed_point_residual=float(result.residual) if result is not None else 0.0,
+        volume=integral(grid, h),
+        outflow_total=float(outflow_total),
+    )
+    assert tuple(row) == COLUMNS
+    return row
+
+
+def model_diagnostics(model, state, result=None, outflow_total=0.0):
+    """:func:`diagnostics_row` for a model (``model.grid``, ``model.topography``,
+    ``model.config``)."""
+    return diagnostics_row(model.grid, model.topography, state, result, outflow_total,
+                           dry_threshold(model.config))
