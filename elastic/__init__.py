@@ -2,5 +2,7 @@
 reference solutions and contact mechanics. Knows nothing about liquids. SI units."""
 
 from .operators import BondedLayer, FreeHalfSpace, PeriodicHalfSpace, contact_modulus
+from .unitcell import critical_forces, solve_unitcell
 
-__all__ = ["PeriodicHalfSpace", "FreeHalfSpace", "BondedLayer", "contact_modulus"]
+__all__ = ["PeriodicHalfSpace", "FreeHalfSpace", "BondedLayer", "contact_modulus", "solve_unitcell",
+           "critical_forces"]

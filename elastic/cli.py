@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from . import reference
+from . import reference, unitcell
 from .operators import FreeHalfSpace
 
 
@@ -69,7 +69,103 @@ def _add_demo(sub):
     return p
 
 
-COMMANDS = [_add_demo]
+def _add_pillar_args(p, period_required=True, pressure=True):
+    """The unit-cell arguments shared by unitcell, critical-forces and figures (paper defaults)."""
+    d = unitcell.PAPER
+    if period_required:
+        p.add_argument("--period", type=float, required=True, help="pillar period d_p in m")
+    if pressure:
+        p.add_argument("--pressure", type=float, required=True, help="average pressure p_av in Pa")
+    p.add_argument("--radius", type=float, default=d["radius"], help=f"pillar radius r_p in m (default {d['radius']})")
+    p.add_argument("--height", type=float, default=d["height"],
+                   help=f"pillar height h_p in m; inf = tall pillars, tops only (default {d['height']})")
+    p.add_argument("--edge-width", type=float, default=d["edge_width"],
+                   help=f"smooth pillar edge width s_p in m (default {d['edge_width']})")
+    p.add_argument("--young", type=float, default=d["young"], help=f"Young's modulus E in Pa (default {d['young']})")
+    p.add_argument("--poisson", type=float, default=d["poisson"], help=f"Poisson ratio (default {d['poisson']})")
+    p.add_argument("--contact", choices=("penalty", "hard"), default="penalty",
+                   help="base/pillar contact law: paper eq 5 penalty or hard wall (default penalty)")
+    p.add_argument("--stiffness", type=float, default=d["stiffness"],
+                   help=f"penalty C_f in Pa m^-3/2 (default {d['stiffness']:g})")
+    p.add_argument("--thickness", type=float, default=None,
+                   help="elastomer layer thickness H in m on a rigid support (default: half-space)")
+    p.add_argument("--cells", type=int, default=None,
+                   help=f"grid cells per period, even (default: a power of two >= 64 with "
+                        f"{unitcell.DEFAULT_CELLS_ACROSS} cells across s_p, 128 at d_p = 17 um)")
+
+
+def _pillar_kwargs(args):
+    return dict(period=args.period, radius=args.radius, height=args.height, edge_width=args.edge_width,
+                young=args.young, poisson=args.poisson, contact=args.contact, stiffness=args.stiffness,
+                thickness=args.thickness, cells=args.cells)
+
+
+def _unitcell(args):
+    """Steady unit-cell contact of the pillar array (issue 3)."""
+    result = unitcell.solve_unitcell(pressure=args.pressure, **_pillar_kwargs(args)).summary()
+    if not result["converged"]:
+        print(f"elastic unitcell: warning: NOT converged (residual {result['residual']:.2e} after "
+              f"{result['iterations']} iterations)", file=sys.stderr)
+    return result
+
+
+def _add_unitcell(sub):
+    p = sub.add_parser("unitcell", help="steady contact of one pillar-array unit cell at average pressure p_av")
+    _add_pillar_args(p)
+    p.set_defaults(func=_unitcell)
+    return p
+
+
+def _critical_forces(args):
+    """F1 (first base contact, beta) and F2 (contact reaches alpha), N, each to 1%."""
+    return unitcell.critical_forces(**_pillar_kwargs(args))
+
+
+def _add_critical_forces(sub):
+    p = sub.add_parser("critical-forces", help="forces per pillar F1 (base contact at beta) and F2 (at alpha)")
+    _add_pillar_args(p, pressure=False)
+    p.set_defaults(func=_critical_forces)
+    return p
+
+
+def _fem_check(args):
+    """The unit cell as a 3D finite element layer against the spectral answer."""
+    from . import fem  # lazily: scikit-fem is only needed here
+
+    # only the options given, so that fem_check's own defaults apply to the rest
+    kwargs = {k: getattr(args, k) for k in ("period", "thickness", "pressure", "cells")
+              if getattr(args, k) is not None}
+    return fem.fem_check(**kwargs)
+
+
+def _add_fem_check(sub):
+    p = sub.add_parser("fem-check", help="3D finite element check of the unit cell (scikit-fem) "
+                                         "against the spectral solve; keys spectral, fem, rel_error")
+    p.add_argument("--period", type=float, default=None, help="pillar period d_p in m (default: fem_check's)")
+    p.add_argument("--thickness", type=float, default=None, help="layer thickness H in m (default: fem_check's)")
+    p.add_argument("--pressure", type=float, default=None, help="average pressure p_av in Pa (default: fem_check's)")
+    p.add_argument("--cells", type=int, default=None, help="spectral grid cells per period (default: fem_check's)")
+    p.set_defaults(func=_fem_check)
+    return p
+
+
+def _figures(args):
+    """Paper Figs 9 and 10 as PNGs."""
+    from . import figures
+
+    return figures.write_all(args.out, cells=args.cells, quick=args.quick)
+
+
+def _add_figures(sub):
+    p = sub.add_parser("figures", help="write PNGs reproducing the paper's Figs 9 and 10")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--cells", type=int, default=None, help="grid cells per period (default: per period)")
+    p.add_argument("--quick", action="store_true", help="fewer points (a smoke run)")
+    p.set_defaults(func=_figures)
+    return p
+
+
+COMMANDS = [_add_demo, _add_unitcell, _add_critical_forces, _add_fem_check, _add_figures]
 
 
 def _print_human(result):
