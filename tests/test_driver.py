@@ -1,0 +1,137 @@
+"""The driver against a test double with an analytic answer: adaptive steps, rejections,
+failures that keep the files, snapshots and the progress bar."""
+
+import io
+import json
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from filmflow.config import Config
+from filmflow.driver import Progress, RunError, StepControl, run
+from filmflow.io import RunWriter, list_snapshots, read_diagnostics, read_snapshot
+from filmflow.state import FilmState, StepResult
+
+
+class ExponentialDecayDouble:
+    """Test double of ``filmflow.coupling`` models (not physics): a uniform film drains as
+    dh/dt = -h / tau, stepped by implicit Euler, h_{n+1} = h_n / (1 + dt/tau); the lost volume
+    is reported as boundary outflow. Iterations grow with dt/tau; steps longer than
+    ``dt_converge`` do not converge; ``nan_after`` / ``raise_after`` (s) inject failures."""
+
+    def __init__(self, config, tau=0.1, n=8, dt_converge=math.inf, nan_after=math.inf, raise_after=math.inf,
+                 stall_after=math.inf):
+        self.config = config
+        self.tau, self.dt_converge = tau, dt_converge
+        self.nan_after, self.raise_after, self.stall_after = nan_after, raise_after, stall_after
+        dx = 2 * config.domain.half_width / n
+        x = -config.domain.half_width + (np.arange(n) + 0.5) * dx
+        X, Y = np.meshgrid(x, x, indexing="ij")
+        self.grid = SimpleNamespace(x=x, y=x.copy(), X=X, Y=Y, dx=dx, dy=dx, cell_area=dx * dx, weight=1.0,
+                                    symmetry="none", shape=(n, n))
+        self.topography = np.zeros((n, n))
+        self.calls = []
+
+    def initial_state(self):
+        h = np.full(self.grid.shape, self.config.time.initial_gap)
+        return FilmState(0.0, h, np.zeros_like(h), np.zeros_like(h), np.zeros_like(h), apex=1e-6)
+
+    def step(self, state, dt):
+        self.calls.append((state.time, dt))
+        if state.time >= self.raise_after:
+            raise FloatingPointError("solver blew up")
+        h = state.h / (1 + dt / self.tau)
+        if state.time >= self.nan_after:
+            h = h * np.nan
+        new = FilmState(state.time + dt, h, state.p, state.w, state.q, state.apex)
+        converged = dt <= self.dt_converge and state.time < self.stall_after
+        outflow = self.grid.cell_area * float(np.sum(state.h - h))
+        return StepResult(new, dt, converged, iterations=2 + int(20 * min(dt / self.tau, 1)), residual=1e-9,
+                          outflow=outflow)
+
+
+def config(**time):
+    t = dict(end=1.0, dt_initial=1e-4, dt_min=1e-6, dt_max=0.05, initial_gap=1e-6)
+    t.update(time)
+    return Config.from_dict({"time": t, "output": {"every": 7}})
+
+
+def test_reaches_end_time_exactly_with_growing_bounded_steps(tmp_path):
+    model = ExponentialDecayDouble(config())
+    with RunWriter(tmp_path, model.config) as w:
+        s = run(model, w)
+    assert s.status == "completed" and s.final_state.time == pytest.approx(1.0, rel=1e-12)
+    dts = np.array([dt for _, dt in model.calls])
+    assert dts.max() <= 0.05 and dts[0] == 1e-4 and dts[5] > dts[0]
+    # implicit Euler product of the accepted steps
+    expected = 1e-6 * np.prod(1 / (1 + dts / model.tau))
+    assert s.final_state.h.mean() == pytest.approx(expected, rel=1e-12)
+    assert s.steps == len(dts) and s.rejected == 0 and len(s.rows) == s.steps + 1
+    d = read_diagnostics(tmp_path)
+    assert len(d["time"]) == s.steps + 1 and d["time"][0] == 0
+    # liquid is conserved: volume + cumulative outflow = initial volume
+    total = d["volume"] + d["outflow_total"]
+    np.testing.assert_allclose(total, total[0], rtol=1e-12)
+    steps = [read_snapshot(p)["step"] for p in list_snapshots(tmp_path)]
+    assert steps == sorted(set(list(range(0, s.steps + 1, 7)) + [s.steps]))
+    assert read_snapshot(list_snapshots(tmp_path)[-1])["time"] == pytest.approx(1.0)
+    assert json.loads((tmp_path / "summary.json").read_text())["status"] == "completed"
+
+
+def test_non_converged_steps_are_retried_shorter():
+    model = ExponentialDecayDouble(config(), dt_converge=0.01)
+    s = run(model)
+    assert s.status == "completed" and s.rejected > 0
+    accepted = np.diff([r["time"] for r in s.rows])
+    assert accepted.max() <= 0.01 * (1 + 1e-12)
+    assert s.iterations >= sum(r["fixed_point_iterations"] for r in s.rows)
+
+
+def test_easy_steps_grow_hard_steps_do_not():
+    # with grow_below = 0 no step counts as easy: dt stays at dt_initial
+    model = ExponentialDecayDouble(config(end=1e-3))
+    s = run(model, control=StepControl(grow_below=0.0))
+    assert s.steps == 10 and all(dt == pytest.approx(1e-4) for _, dt in model.calls)
+
+
+@pytest.mark.parametrize("kind, words", [
+    ("stall", ["dt_min", "at t = 0.3", "no convergence"]),
+    ("nan", ["dt_min", "non-finite"]),
+    ("raise", ["raised FloatingPointError", "solver blew up", "at t = 0.3"]),
+])
+def test_failures_keep_files_and_say_what_happened_when(tmp_path, kind, words):
+    c = config(dt_max=0.1, dt_initial=0.1)
+    model = ExponentialDecayDouble(c, **{f"{kind}_after": 0.25})
+    with RunWriter(tmp_path, c) as w, pytest.raises(RunError) as err:
+        run(model, w)
+    for word in words:
+        assert word in str(err.value)
+    summary = err.value.summary
+    assert summary.status == "failed" and summary.steps == 3
+    last = read_snapshot(list_snapshots(tmp_path)[-1])
+    assert last["step"] == 3 and last["time"] == pytest.approx(0.3)
+    assert np.isfinite(last["h"]).all()
+    assert len(read_diagnostics(tmp_path)["time"]) == 4
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk["status"] == "failed" and on_disk["message"] == str(err.value)
+
+
+def test_progress_bar_only_on_a_terminal():
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty, pipe = Terminal(), io.StringIO()
+    run(ExponentialDecayDouble(config(end=0.01)), progress=True, stream=tty)
+    run(ExponentialDecayDouble(config(end=0.01)), progress=True, stream=pipe)
+    assert "t = 1.000e-02" in tty.getvalue() and "#" * 30 in tty.getvalue()
+    assert pipe.getvalue() == ""
+    bar = Progress(1e-6, 1.0, stream=tty)
+    assert bar.fraction(1e-3) == pytest.approx(0.5) and bar.fraction(2.0) == 1.0
+
+
+def test_step_control_is_validated():
+    with pytest.raises(ValueError, match="shrink"):
+        StepControl(shrink=1.5)
