@@ -150,10 +150,81 @@ def _add_fem_check(sub):
 
 
 def _figures(args):
-    """Paper Figs 9 and 10 as PNGs."""
-    from . import figures
+    """Paper Figs 9 and 10 as PNGs in ``args.out``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
 
-    return figures.write_all(args.out, cells=args.cells, quick=args.quick)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    um = 1e6
+    pressure = 1e5
+    if args.quick:
+        periods9, periods10, factors = [10e-6, 17e-6, 30e-6], [17e-6], (1.0, 1.5, 4.0)
+    else:
+        periods9 = [8e-6, 10e-6, 12e-6, 15e-6, 17e-6, 20e-6, 25e-6, 35e-6, 50e-6, 70e-6, 100e-6]
+        periods10, factors = [15e-6, 17e-6, 20e-6, 25e-6], (1.0, 1.05, 1.15, 1.3, 1.6, 2.0, 3.0, 4.0, 6.0)
+    result = {}
+
+    f9 = unitcell.fig9_data(periods9, pressure=pressure, cells=args.cells)
+    fig, ax = plt.subplots(figsize=(5, 4))
+    gw = f9["gap_width"] * um
+    ax.loglog(gw, f9["delta"] * um, "o-", label=r"$\delta$")
+    ax.loglog(gw, f9["protrusion_alpha"] * um, "s-", label=r"$\delta + \Delta z$ at $\alpha$")
+    ax.loglog(gw, f9["protrusion_beta"] * um, "^-", label=r"$\delta + \Delta z$ at $\beta$")
+    # slope-2 triangle below the large-period end
+    x0, x1 = gw[-3], gw[-1]
+    y0 = 0.5 * f9["protrusion_beta"][-3] * um
+    ax.loglog([x0, x1, x1, x0], [y0, y0, y0 * (x1 / x0) ** 2, y0], "k-", lw=0.8)
+    ax.text(x1 * 1.05, y0 * (x1 / x0), "2", va="center")
+    ax.set_xlabel(r"gap width $d_p - 2 r_p$ (um)")
+    ax.set_ylabel("deformation (um)")
+    ax.set_title(f"Fig. 9: tall pillars, $p_{{av}}$ = {pressure / 1e3:g} kPa, half-space")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "fig9_protrusion.png", dpi=120)
+    plt.close(fig)
+    result["fig9"] = str(out / "fig9_protrusion.png")
+
+    f10 = unitcell.fig10_data(periods10, force_factors=factors, cells=args.cells)
+    d = f10["map_period"]
+    fig, axes = plt.subplots(1, len(f10["maps"]), figsize=(3 * len(f10["maps"]), 3.2))
+    for ax, m in zip(axes, f10["maps"]):
+        n = m["base_contact"].shape[0]
+        # roll so that beta (index 0) is the centre of the picture, pillars in the corners
+        contact = np.roll(m["base_contact"], (n // 2, n // 2), axis=(0, 1)).T
+        pillar = np.roll(m["topography"] > unitcell.BASE_LEVEL * f10["height"], (n // 2, n // 2), axis=(0, 1)).T
+        img = np.where(pillar, 0.35, np.where(contact, 1.0, 0.0))
+        ax.imshow(img, origin="lower", extent=[-d / 2 * um, d / 2 * um, -d / 2 * um, d / 2 * um],
+                  cmap="Greys", vmin=0, vmax=1.0, interpolation="nearest")
+        ax.set_title(f"$F_p$ = {m['force'] * um:.1f} uN", fontsize=9)
+        ax.set_xlabel("x (um)")
+    axes[0].set_ylabel("y (um)")
+    fig.suptitle(f"Fig. 10a: base contact (black), pillars (grey), d_p = {d * um:g} um; "
+                 f"F1 = {f10['map_F1'] * um:.1f} uN, F2 = {f10['map_F2'] * um:.1f} uN", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "fig10a_contact_maps.png", dpi=120)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for i, c in enumerate(f10["curves"]):
+        col = f"C{i}"
+        ax.plot(c["force"] * um, c["s_cl_diagonal"] * um, "-", color=col, label=f"d_p = {c['period'] * um:g} um")
+        ax.plot(c["force"] * um, c["s_cl_axis"] * um, "--", color=col)
+        ax.axhline(c["period"] / 2 * um, color=col, ls=":", lw=0.8)
+        ax.axhline((np.sqrt(2) / 2 * c["period"] - f10["radius"]) * um, color=col, ls="-.", lw=0.8)
+    ax.set_xlim(0, None)
+    ax.set_xlabel("force per pillar $F_p$ (uN)")
+    ax.set_ylabel(r"$s_{cl}$ from $\beta$ (um)")
+    ax.set_title("Fig. 10b: diagonal (solid), axis (dashed);\n"
+                 r"limits $d_p/2$ (dotted), $\sqrt{2}/2\,d_p - r_p$ (dash-dot)", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "fig10b_s_cl.png", dpi=120)
+    plt.close(fig)
+    result["fig10a"] = str(out / "fig10a_contact_maps.png")
+    result["fig10b"] = str(out / "fig10b_s_cl.png")
+    result["critical_forces"] = {f"{c['period'] * um:g} um": {"F1": c["F1"], "F2": c["F2"]} for c in f10["curves"]}
+    return result
 
 
 def _add_figures(sub):

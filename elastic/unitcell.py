@@ -278,3 +278,56 @@ def critical_forces(*, period, radius=PAPER["radius"], height=PAPER["height"], y
     p2 = root("alpha", p1)
     area = float(period) ** 2
     return {"F1": p1 * area, "F2": p2 * area, "p1": p1, "p2": p2, "solves": state["solves"]}
+
+
+def fig9_data(periods, pressure=1e5, radius=PAPER["radius"], young=PAPER["young"], poisson=PAPER["poisson"],
+              cells=None):
+    """Paper Fig. 9: case 1 (tall pillars) at constant ``pressure`` for each period (m).
+
+    Returns arrays (m) ``gap_width`` d_p - 2 r_p, ``delta``, ``protrusion_alpha``,
+    ``protrusion_beta`` and the ``iterations`` of each solve."""
+    rows = [solve_unitcell(period=d, pressure=pressure, radius=radius, height=math.inf, young=young,
+                           poisson=poisson, cells=cells) for d in periods]
+    for r in rows:
+        if not r.converged:
+            raise RuntimeError(f"unit-cell solve at d_p = {r.period!r} m did not converge")
+    return {
+        "period": np.array([r.period for r in rows]),
+        "gap_width": np.array([r.period - 2 * radius for r in rows]),
+        "delta": np.array([r.delta for r in rows]),
+        "protrusion_alpha": np.array([r.protrusion_alpha for r in rows]),
+        "protrusion_beta": np.array([r.protrusion_beta for r in rows]),
+        "iterations": np.array([r.iterations for r in rows]),
+    }
+
+
+def fig10_data(periods, map_period=17e-6, force_factors=(1.0, 1.15, 1.4, 2.0, 3.5, 6.0, 10.0),
+               map_factors=(1.05, None, 1.05, 2.5), contact="penalty", cells=None, **pillars):
+    """Paper Fig. 10: dry (base) contact versus force per pillar F_p.
+
+    For each period (m): the critical forces and ``s_cl_axis``, ``s_cl_diagonal`` (m) at
+    F_p = ``force_factors`` x F1. For ``map_period``: the base-contact maps at F_p =
+    1.05 F1, (F1 + F2)/2, 1.05 F2 and 2.5 F2 (``map_factors``: None = midway). ``pillars``
+    overrides radius, height, edge_width, young, poisson. Returns a dict of plain data.
+    """
+    kw = {k: pillars.get(k, PAPER[k]) for k in ("radius", "height", "edge_width", "young", "poisson")}
+    kw.update(contact=contact, cells=cells)
+    curves = []
+    for d in periods:
+        cf = critical_forces(period=d, **kw)
+        rows = [solve_unitcell(period=d, pressure=f * cf["p1"], **kw) for f in force_factors]
+        curves.append({"period": d, **cf,
+                       "force": np.array([r.force_per_pillar for r in rows]),
+                       "s_cl_axis": np.array([r.s_cl_axis for r in rows]),
+                       "s_cl_diagonal": np.array([r.s_cl_diagonal for r in rows]),
+                       "converged": all(r.converged for r in rows)})
+    cf = critical_forces(period=map_period, **kw)
+    pressures = [cf["p1"] * map_factors[0], 0.5 * (cf["p1"] + cf["p2"]), cf["p2"] * map_factors[2],
+                 cf["p2"] * map_factors[3]]
+    maps = []
+    for p in pressures:
+        r = solve_unitcell(period=map_period, pressure=p, **kw)
+        maps.append({"force": r.force_per_pillar, "base_contact": r.base_contact, "topography": r.topography,
+                     "s_cl_axis": r.s_cl_axis, "s_cl_diagonal": r.s_cl_diagonal, "converged": r.converged})
+    return {"curves": curves, "maps": maps, "map_period": map_period, "map_F1": cf["F1"], "map_F2": cf["F2"],
+            "radius": kw["radius"], "height": kw["height"]}

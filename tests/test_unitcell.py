@@ -175,3 +175,13 @@ def test_cli_critical_forces_and_bad_input(capsys):
         main(["unitcell", "--period", "17e-6", "--pressure", "1e5", "--cells", "16"])
     assert exc.value.code == 2
     assert "--cells" in capsys.readouterr().err
+
+
+def test_cli_figures_quick(tmp_path, capsys):
+    assert main(["figures", "--out", str(tmp_path), "--quick", "--cells", "64", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("fig9", "fig10a", "fig10b"):
+        path = tmp_path / out[key].split("/")[-1]
+        assert path.exists() and path.stat().st_size > 10_000
+    f = out["critical_forces"]["17 um"]
+    assert 0 < f["F1"] < f["F2"]
