@@ -72,6 +72,9 @@ def solve_contact(op, gap0, mean_pressure, law="hard", stiffness=1e17, rtol=1e-6
         raise ValueError("gap0 contains NaN or -inf values")
     p_mean = _checks.positive("mean_pressure", mean_pressure)
     c_f = _contact_law(law, stiffness)
+    rtol = _checks.positive("rtol", rtol)
+    if int(maxiter) != maxiter or maxiter < 1:
+        raise ValueError(f"maxiter must be an integer >= 1, got {maxiter!r}")
     admissible = np.isfinite(gap0)
     if not admissible.any():
         raise ValueError("gap0 is infinite everywhere: no point can carry the load")

@@ -109,6 +109,8 @@ def test_unconverged_is_reported():
     ({"mean_pressure": 0.0}, "mean_pressure"),
     ({"law": "soft"}, "'hard' or 'penalty'"),
     ({"law": "penalty", "stiffness": -1.0}, "stiffness"),
+    ({"rtol": 0.0}, "rtol"),
+    ({"maxiter": 0}, "maxiter"),
 ])
 def test_bad_input(kwargs, match):
     op = elastic.PeriodicHalfSpace((8, 8), (1e-5, 1e-5), E, NU)

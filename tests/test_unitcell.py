@@ -185,3 +185,25 @@ def test_cli_figures_quick(tmp_path, capsys):
         assert path.exists() and path.stat().st_size > 10_000
     f = out["critical_forces"]["17 um"]
     assert 0 < f["F1"] < f["F2"]
+
+
+def test_cli_fem_check_passes_only_given_options(monkeypatch, capsys):
+    # the FEM module is another piece of work: check the command's contract with a stand-in
+    import sys
+    import types
+
+    calls = []
+    fake = types.ModuleType("elastic.fem")
+
+    def fem_check(**kwargs):
+        calls.append(kwargs)
+        point = {"delta": 1.0, "protrusion_alpha": 2.0, "protrusion_beta": 3.0}
+        return {"spectral": point, "fem": point, "rel_error": 0.0}
+
+    fake.fem_check = fem_check
+    monkeypatch.setitem(sys.modules, "elastic.fem", fake)
+    monkeypatch.setattr(elastic, "fem", fake, raising=False)
+    assert main(["fem-check", "--period", "20e-6", "--pressure", "1e4", "--json"]) == 0
+    assert calls == [{"period": 20e-6, "pressure": 1e4}]
+    out = json.loads(capsys.readouterr().out)
+    assert set(out) == {"spectral", "fem", "rel_error"}
