@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import scipy.optimize
 
 import elastic
 from elastic import unitcell
@@ -105,14 +106,19 @@ def test_critical_forces_ordered_and_contact_extents():
     assert np.all(np.diff(s_axis) >= 0) and np.all(np.diff(s_diag) > 0)
     assert s_axis[-1] == D17 / 2
     assert s_diag[-1] < math.sqrt(2) / 2 * D17 - RP
-    assert s_diag[-1] > 0.97 * _diagonal_base_limit(D17, RP, 2.5e-6)
+    # at 10 F1 the contact fills the base up to the shoulder: the limit to 1% (the shoulder's
+    # 0.01 h_p level is located by linear interpolation between diagonal samples, measured 0.2%)
+    assert s_diag[-1] == pytest.approx(_diagonal_base_limit(D17, RP, 2.5e-6), rel=0.01)
 
 
 def _diagonal_base_limit(period, radius, edge_width):
-    """Distance from beta along the diagonal to where z_topo rises above BASE_LEVEL h_p."""
-    s = np.linspace(0, math.sqrt(2) / 2 * period, 200001)
-    z = elastic.topography.periodic_cell(s / math.sqrt(2), s / math.sqrt(2), period, radius, 1.0, edge_width)
-    return s[np.argmax(z > unitcell.BASE_LEVEL)]
+    """sqrt(2)/2 d_p - r_base, with z_p(r_base) = 0.01 h_p on the smoothed shoulder (the base-plane
+    definition of the brief), solved independently of the library's constants."""
+    def f(r):
+        s = 2 * (radius - r) / edge_width
+        return 0.5 + 15 * s / 16 - 5 * s**3 / 8 + 3 * s**5 / 16 - 0.01
+    r_base = scipy.optimize.brentq(f, radius, radius + edge_width / 2)
+    return math.sqrt(2) / 2 * period - r_base
 
 
 def test_diagonal_extent_tends_to_paper_limit_for_sharp_pillars():
