@@ -90,8 +90,8 @@ def _add_pillar_args(p, period_required=True, pressure=True):
     p.add_argument("--thickness", type=float, default=None,
                    help="elastomer layer thickness H in m on a rigid support (default: half-space)")
     p.add_argument("--cells", type=int, default=None,
-                   help=f"grid cells per period, even (default: a power of two >= 64 with "
-                        f"{unitcell.DEFAULT_CELLS_ACROSS} cells across s_p, 128 at d_p = 17 um)")
+                   help="grid cells per period, even (default: a power of two >= 64 with 8 cells "
+                        "across s_p, 16 across r_p for tall pillars; 64 at d_p = 17 um)")
 
 
 def _pillar_kwargs(args):

@@ -33,8 +33,11 @@ PAPER = {"radius": 3.5e-6, "height": 1e-6, "edge_width": 2.5e-6, "young": 1.365e
 
 #: Minimum number of grid cells across the resolved length (s_p, or r_p for sharp pillars).
 MIN_CELLS_ACROSS = 4
-#: Cells across s_p (or r_p) aimed at by the default grid.
-DEFAULT_CELLS_ACROSS = 16
+#: Cells across s_p (smoothed finite pillars) and across r_p (tall or sharp pillars, whose edge
+#: singularity converges slowly) aimed at by the default grid. Measured at d_p = 17 um: 8 across
+#: s_p (64^2) gives F1, F2, the protrusions and s_cl within 0.3% of 256^2; 16 across r_p gives
+#: the case-1 protrusion within 0.5% of the grid twice as fine (d_p = 100 um).
+DEFAULT_CELLS_ACROSS = {"edge": 8, "radius": 16}
 #: Elastomer points with z_topo below this fraction of h_p count as base-plane contact.
 BASE_LEVEL = 0.01
 
@@ -86,10 +89,11 @@ def resolved_length(radius, height, edge_width):
 
 
 def default_cells(period, radius=PAPER["radius"], height=PAPER["height"], edge_width=PAPER["edge_width"]):
-    """Smallest power of two >= 64 giving ``DEFAULT_CELLS_ACROSS`` cells across the resolved
-    length (s_p; r_p for tall or sharp pillars): 128 for the paper's d_p = 17 um."""
-    need = DEFAULT_CELLS_ACROSS * period / resolved_length(radius, height, edge_width)
-    return max(64, 1 << math.ceil(math.log2(need)))
+    """Smallest power of two >= 64 with ``DEFAULT_CELLS_ACROSS`` cells across the resolved length:
+    8 across s_p (64 at the paper's d_p = 17 um, 512 at 100 um), 16 across r_p for tall pillars."""
+    length = resolved_length(radius, height, edge_width)
+    across = DEFAULT_CELLS_ACROSS["edge" if length == edge_width else "radius"]
+    return max(64, 1 << math.ceil(math.log2(across * period / length)))
 
 
 def _check_cells(cells, period, radius, height, edge_width):

@@ -159,9 +159,12 @@ def test_bad_input(kwargs, match):
 
 
 def test_default_grid_resolves_the_edge():
-    assert unitcell.default_cells(D17) == 128
-    assert unitcell.default_cells(100e-6) == 1024
+    # 8 cells across s_p = 2.5 um, 16 across r_p = 3.5 um for tall pillars, powers of two >= 64
+    assert unitcell.default_cells(D17) == 64
+    assert unitcell.default_cells(100e-6) == 512
     assert unitcell.default_cells(100e-6, height=math.inf) == 512
+    assert unitcell.default_cells(30e-6, height=math.inf) == 256
+    assert elastic.solve_unitcell(period=D17, pressure=1e4).cells == 64
 
 
 def test_cli_unitcell_json(capsys):
