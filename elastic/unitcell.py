@@ -237,7 +237,8 @@ def critical_forces(*, period, radius=PAPER["radius"], height=PAPER["height"], y
     open, -q times the grid-scale compliance where closed; continuous and decreasing in p_av),
     bracketed by doubling from the case-1 estimate and narrowed by Brent's method until the
     bracket is within ``rtol`` (relative). Returns also the pressures ``p1``, ``p2`` (Pa) and
-    the number of ``solves``; raises ``RuntimeError`` if a solve does not converge.
+    the number of ``solves``; raises ``RuntimeError`` if a solve does not converge. A force is
+    None (with a ``note``) when its point lies on a pillar shoulder, above 0.01 h_p (dense arrays).
     """
     if height == math.inf:
         raise ValueError("height must be finite for critical forces (with height=inf the base plane "
@@ -261,7 +262,7 @@ def critical_forces(*, period, radius=PAPER["radius"], height=PAPER["height"], y
         f_start = indicator(p_start, point)
         lo = hi = p_start
         f_lo = f_hi = f_start
-        for _ in range(60):
+        for _ in range(40):
             if f_hi < 0 <= f_lo:
                 break
             if f_start >= 0:
@@ -276,12 +277,30 @@ def critical_forces(*, period, radius=PAPER["radius"], height=PAPER["height"], y
             raise RuntimeError(f"could not bracket the critical pressure at {point}")
         return scipy.optimize.brentq(lambda p: indicator(p, point), lo, hi, xtol=1e-9 * lo, rtol=rtol / 2)
 
-    # case-1 estimate: protrusion at beta is linear in p_av and reaches h_p at F1
-    tall = solve_unitcell(pressure=1.0, **{**kw, "height": math.inf, "cells": cells})
-    p1 = root("beta", height / tall.protrusion_beta)
-    p2 = root("alpha", p1)
-    area = float(period) ** 2
-    return {"F1": p1 * area, "F2": p2 * area, "p1": p1, "p2": p2, "solves": state["solves"]}
+    # beta or alpha on a pillar shoulder (dense arrays): that point never reaches the base plane
+    period, radius, height, edge_width = check_pillars(period, radius, height, edge_width)
+    z_beta, z_alpha = (float(periodic_cell(x, 0.0, period, radius, height, edge_width))
+                       for x in (0.0, period / 2))
+    reachable = {"beta": z_beta <= BASE_LEVEL * height, "alpha": z_alpha <= BASE_LEVEL * height}
+    area = period**2
+    out = {"F1": None, "F2": None, "p1": None, "p2": None}
+    if reachable["beta"]:
+        # case-1 estimate: protrusion at beta is linear in p_av and reaches h_p at F1
+        tall = solve_unitcell(pressure=1.0, **{**kw, "height": math.inf})
+        p1 = root("beta", height / tall.protrusion_beta)
+        out.update(F1=p1 * area, p1=p1)
+        if reachable["alpha"]:
+            p2 = root("alpha", p1)
+            out.update(F2=p2 * area, p2=p2)
+    for point, ok in reachable.items():
+        if not ok:
+            out.setdefault("note", [])
+            out["note"].append(f"{point} lies on a pillar shoulder (z_topo > {BASE_LEVEL} h_p): "
+                               f"the base contact never reaches it")
+    if "note" in out:
+        out["note"] = "; ".join(out["note"])
+    out["solves"] = state["solves"]
+    return out
 
 
 def fig9_data(periods, pressure=1e5, radius=PAPER["radius"], young=PAPER["young"], poisson=PAPER["poisson"],

@@ -216,3 +216,9 @@ def test_cli_fem_check_passes_only_given_options(monkeypatch, capsys):
     assert calls == [{"period": 20e-6, "pressure": 1e4}]
     out = json.loads(capsys.readouterr().out)
     assert set(out) == {"spectral", "fem", "rel_error"}
+
+
+def test_critical_forces_when_alpha_is_on_the_shoulder():
+    # d_p/2 = 3.75 um < r_p + s_p/2: alpha sits on two pillar shoulders and is never base contact
+    cf = elastic.critical_forces(period=7.5e-6, cells=64, contact="hard")
+    assert cf["F1"] > 0 and cf["F2"] is None and "alpha lies on a pillar shoulder" in cf["note"]
