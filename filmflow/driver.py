@@ -31,7 +31,7 @@ class StepControl:
 
     grow: float = 1.5
     shrink: float = 0.5
-    grow_below: float = 0.25
+    grow_below: float = 1 / 3
 
     def __post_init__(self):
         if not (self.grow >= 1 and 0 < self.shrink < 1 and 0 <= self.grow_below <= 1):

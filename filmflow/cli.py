@@ -1,0 +1,207 @@
+"""The ``filmflow`` console script: run a configuration, print configurations, run the demo.
+
+    filmflow run CONFIG.toml --out DIR [--quiet] [--overwrite]
+    filmflow config --print-defaults | --check CONFIG.toml
+    filmflow demo --out DIR [--quiet] [--overwrite] | --print-config
+    filmflow figures DIR
+
+Bad input (configuration, output directory) is reported on stderr with exit code 2 before
+any work starts; a run that fails part-way exits with 1, keeps its files and says why.
+"""
+
+import argparse
+import pathlib
+import sys
+from types import SimpleNamespace
+
+from .config import Config, demo_config, load_config
+
+
+def _log(args, *text):
+    if not getattr(args, "quiet", False):
+        print(*text)
+
+
+def _execute(args, config):
+    """Check the output directory, build the model, run with a writer, print the summary."""
+    from .driver import RunError, run
+    from .io import RunWriter, check_output_dir
+
+    check_output_dir(args.out, args.overwrite)
+    from .coupling import build_model  # FiPy and the kernels: only once the input is known good
+
+    model = build_model(config)
+    with RunWriter(args.out, config, overwrite=args.overwrite) as writer:
+        try:
+            summary = run(model, writer, progress=not args.quiet)
+        except RunError as err:
+            print(f"filmflow {args.command}: run failed: {err}\n  files kept in {args.out}", file=sys.stderr)
+            return 1, err.summary
+    _log(args, f"{summary.message}; {summary.iterations} fixed-point iterations, "
+               f"{summary.wall_time:.1f} s wall time; output in {args.out}")
+    return 0, summary
+
+
+def _run(args):
+    config = load_config(args.config)
+    return _execute(args, config)[0]
+
+
+def _config(args):
+    if args.check:
+        cfg = load_config(args.check)
+        print(f"{args.check}: valid; Hertz contact radius {cfg.hertz_contact_radius:.4g} m, "
+              f"peak pressure {cfg.hertz_peak_pressure:.4g} Pa, dx {cfg.domain.dx:.4g} m")
+    else:
+        sys.stdout.write(Config().to_toml(header="filmflow configuration: the defaults"))
+    return 0
+
+
+def _demo(args):
+    config = demo_config()
+    if args.print_config:
+        sys.stdout.write(config.to_toml(header="filmflow demo configuration (filmflow run accepts it)"))
+        return 0
+    if not args.out:
+        raise ValueError("demo needs --out DIR (or --print-config)")
+    code, summary = _execute(args, config)
+    if summary.steps:
+        for path in write_figures(args.out):
+            _log(args, f"wrote {path}")
+    return code
+
+
+def _figures(args):
+    for path in write_figures(args.dir):
+        print(f"wrote {path}")
+    return 0
+
+
+def write_figures(out_dir, count=4):
+    """Figures of a run directory (PNG, matplotlib Agg), from its files: ``profiles.png`` (h and
+    p along y = 0 at ``count`` times spread in log time), ``h_center.png`` (h at the origin
+    against time, log axes), ``h_map.png`` (h at the last snapshot). Returns the paths."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from .diagnostics import axis_profile
+    from .io import list_snapshots, read_diagnostics, read_snapshot
+
+    out = pathlib.Path(out_dir)
+    paths = list_snapshots(out)
+    if not paths:
+        raise ValueError(f"no snapshots in {str(out)!r}")
+    snaps = [read_snapshot(p) for p in paths]
+    times = np.array([s["time"] for s in snaps])
+    # the start, the end, and snapshots evenly spaced in log time between them
+    positive = times[times > 0]
+    pick = {0, len(snaps) - 1}
+    if positive.size > 1:
+        for target in np.geomspace(positive[0], positive[-1], max(count - 1, 1)):
+            pick.add(int(np.argmin(np.abs(np.log(np.maximum(times, positive[0] * 1e-3)) - np.log(target)))))
+    written = []
+
+    fig, (ax_h, ax_p) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
+    for i in sorted(pick):
+        s = snaps[i]
+        geometry = SimpleNamespace(x=s["x"], y=s["y"])
+        r, h = axis_profile(geometry, s["h"])
+        _, p = axis_profile(geometry, s["p"])
+        label = f"t = {s['time']:.3g} s"
+        ax_h.plot(r * 1e6, h * 1e6, label=label)
+        ax_p.plot(r * 1e6, p * 1e-3, label=label)
+    _, z = axis_profile(geometry, snaps[-1]["topography"])
+    if np.any(z > 0):  # pillars as grey bands (h is measured from the base plane or a pillar top)
+        ax_h.fill_between(r * 1e6, 0, 1, where=z > 0.01 * z.max(), color="0.85", label="pillars",
+                          transform=ax_h.get_xaxis_transform())
+    ax_h.set_ylabel("h (um)")
+    ax_h.set_yscale("log")
+    ax_p.set_ylabel("p_f (kPa)")
+    ax_p.set_xlabel("x (um), along y = 0")
+    ax_h.legend(fontsize=7)
+    fig.tight_layout()
+    written.append(out / "profiles.png")
+    fig.savefig(written[-1], dpi=120)
+    plt.close(fig)
+
+    d = read_diagnostics(out)
+    keep = d["time"] > 0
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.loglog(d["time"][keep], d["h_center"][keep] * 1e6, "-")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("h at the origin (um)")
+    fig.tight_layout()
+    written.append(out / "h_center.png")
+    fig.savefig(written[-1], dpi=120)
+    plt.close(fig)
+
+    s = snaps[-1]
+    x, y, h = s["x"], s["y"], s["h"]
+    if x[0] > 0:  # quarter domain: mirror onto the full square for the picture
+        x, y = np.concatenate([-x[::-1], x]), np.concatenate([-y[::-1], y])
+        h = np.concatenate([h[::-1], h], axis=0)
+        h = np.concatenate([h[:, ::-1], h], axis=1)
+    fig, ax = plt.subplots(figsize=(5, 4.2))
+    mesh = ax.pcolormesh(x * 1e6, y * 1e6, h.T * 1e6, shading="auto", cmap="viridis",
+                         norm=matplotlib.colors.LogNorm())
+    fig.colorbar(mesh, ax=ax, label="h (um)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (um)")
+    ax.set_ylabel("y (um)")
+    ax.set_title(f"film thickness at t = {s['time']:.3g} s")
+    fig.tight_layout()
+    written.append(out / "h_map.png")
+    fig.savefig(written[-1], dpi=120)
+    plt.close(fig)
+    return written
+
+
+def _parser():
+    parser = argparse.ArgumentParser(prog="filmflow", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("run", help="run a configuration file")
+    p.add_argument("config", help="TOML configuration (see: filmflow config --print-defaults)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.set_defaults(func=_run)
+    runs = [p]
+
+    p = sub.add_parser("config", help="print the default configuration or check a file")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--print-defaults", action="store_true", help="print the complete default TOML")
+    g.add_argument("--check", metavar="CONFIG.toml", help="validate a configuration file")
+    p.set_defaults(func=_config)
+
+    p = sub.add_parser("demo", help="squeeze-out onto a pillar array from a Hertz start, with figures")
+    p.add_argument("--out", help="output directory")
+    p.add_argument("--print-config", action="store_true", help="print the demo configuration and exit")
+    p.set_defaults(func=_demo)
+    runs.append(p)
+
+    p = sub.add_parser("figures", help="draw the figures of a run directory")
+    p.add_argument("dir", help="run directory")
+    p.set_defaults(func=_figures)
+
+    for p in runs:
+        p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+        p.add_argument("--overwrite", action="store_true", help="replace a run already in the output directory")
+    return parser
+
+
+def main(argv=None):
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as err:
+        print(f"filmflow {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"filmflow {args.command}: interrupted; files kept", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
