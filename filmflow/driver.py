@@ -167,7 +167,7 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
             remaining = T.end - state.time
             dt_try = min(dt, T.dt_max)
             # step onto the end time rather than leave a sliver of a step after it
-            if remaining <= dt_try * 1.001:
+            if remaining <= dt_try * 1.001 and remaining <= T.dt_max:
                 dt_try = remaining
             where = f"at t = {state.time:.6g} s (step {summary.steps + 1}, dt = {dt_try:.3g} s)"
             try:

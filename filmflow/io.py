@@ -42,6 +42,18 @@ def snapshot_path(out_dir, index):
     return pathlib.Path(out_dir) / "snapshots" / f"snapshot_{index:06d}.nc"
 
 
+def check_output_dir(out_dir, overwrite=False):
+    """Raise ValueError unless ``out_dir`` can take a new run: not a file, and not holding a
+    run already (a ``diagnostics.csv``) unless ``overwrite``. Creates nothing. Returns the path."""
+    out_dir = pathlib.Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ValueError(f"output directory {str(out_dir)!r} exists and is not a directory")
+    if (out_dir / "diagnostics.csv").exists() and not overwrite:
+        raise ValueError(f"{str(out_dir)!r} already holds a run (diagnostics.csv); "
+                         f"choose another output directory or overwrite it")
+    return out_dir
+
+
 class RunWriter:
     """Writes one run into ``out_dir`` (created if missing).
 
@@ -51,14 +63,9 @@ class RunWriter:
     """
 
     def __init__(self, out_dir, config, overwrite=False):
-        self.out_dir = pathlib.Path(out_dir)
+        self.out_dir = check_output_dir(out_dir, overwrite)
         self.config = config
-        if self.out_dir.exists() and not self.out_dir.is_dir():
-            raise ValueError(f"output directory {str(self.out_dir)!r} exists and is not a directory")
         csv = self.out_dir / "diagnostics.csv"
-        if csv.exists() and not overwrite:
-            raise ValueError(f"{str(self.out_dir)!r} already holds a run (diagnostics.csv); "
-                             f"choose another output directory or overwrite it")
         self.snapshot_dir = self.out_dir / "snapshots"
         self.snapshot_dir.mkdir(parents=True, exist_ok=True)
         for old in [csv, self.out_dir / "summary.json", *self.snapshot_dir.glob("snapshot_*.nc")]:
