@@ -26,8 +26,6 @@ import textwrap
 import tomllib
 from dataclasses import dataclass, field, fields
 
-from elastic.reference import hertz_contact_radius, hertz_peak_pressure
-
 # Cells required across the smooth pillar edge s_p for the topography to be resolved.
 CELLS_PER_EDGE = 4
 # The domain half width must exceed this multiple of the Hertz contact radius: the outer
@@ -308,12 +306,14 @@ class Config:
     @property
     def hertz_contact_radius(self):
         """Hertz contact radius ``a = (3 F R / (4 E*))^(1/3)`` (m) of the dry sphere."""
-        return hertz_contact_radius(self.load.force, self.elastomer.radius, self.elastomer.contact_modulus)
+        # written out rather than imported from elastic.reference: importing elastic loads the
+        # FFT operators, and reading a config must stay light
+        return (3 * self.load.force * self.elastomer.radius / (4 * self.elastomer.contact_modulus)) ** (1 / 3)
 
     @property
     def hertz_peak_pressure(self):
         """Hertz peak pressure ``p0 = 2 E* a / (pi R)`` (Pa)."""
-        return hertz_peak_pressure(self.hertz_contact_radius, self.elastomer.radius, self.elastomer.contact_modulus)
+        return 2 * self.elastomer.contact_modulus * self.hertz_contact_radius / (math.pi * self.elastomer.radius)
 
     def _check(self):
         s, d = self.substrate, self.domain

@@ -4,6 +4,8 @@ import math
 
 import pytest
 
+from elastic import reference as ref
+
 from filmflow.config import Config, demo_config, load_config
 
 
@@ -14,6 +16,12 @@ def test_defaults_keep_the_paper_contact_pressure():
     assert cfg.hertz_peak_pressure == pytest.approx(145e3, rel=0.01)
     assert cfg.elastomer.contact_modulus == pytest.approx(1.818e6, rel=1e-3)
     assert math.isinf(cfg.substrate.period)
+    # the formulas written out in config agree with the elastic references
+    e_star = cfg.elastomer.contact_modulus
+    a = ref.hertz_contact_radius(cfg.load.force, cfg.elastomer.radius, e_star)
+    assert cfg.hertz_contact_radius == pytest.approx(a, rel=1e-14)
+    assert cfg.hertz_peak_pressure == pytest.approx(ref.hertz_peak_pressure(a, cfg.elastomer.radius, e_star),
+                                                    rel=1e-14)
 
 
 @pytest.mark.parametrize("make", [Config, demo_config])
