@@ -11,6 +11,7 @@ any work starts; a run that fails part-way exits with 1, keeps its files and say
 
 import argparse
 import pathlib
+import signal
 import sys
 from types import SimpleNamespace
 
@@ -190,17 +191,30 @@ def _parser():
     return parser
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM (a batch system's time limit, ``kill``), raised like Ctrl-C so that the driver
+    writes the last good state and summary.json before the process ends."""
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated()
+
+
 def main(argv=None):
     parser = _parser()
     args = parser.parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         return args.func(args)
     except ValueError as err:
         print(f"filmflow {args.command}: error: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"filmflow {args.command}: interrupted; files kept", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as err:
+        print(f"filmflow {args.command}: {'terminated' if isinstance(err, _Terminated) else 'interrupted'}; "
+              f"files kept", file=sys.stderr)
+        return 143 if isinstance(err, _Terminated) else 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

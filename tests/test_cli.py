@@ -1,6 +1,7 @@
 """The filmflow command line: configuration printing, input errors (exit 2 before any work),
 a short run of the real model with its files and figures, a failing run (exit 1)."""
 
+import json
 import math
 import pathlib
 import subprocess
@@ -11,7 +12,7 @@ import pytest
 
 from filmflow.cli import main
 from filmflow.config import Config, demo_config, load_config
-from filmflow.io import list_snapshots, read_diagnostics
+from filmflow.io import list_snapshots, read_diagnostics, read_snapshot
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -120,6 +121,29 @@ def test_console_entry_point_as_module():
     done = subprocess.run([sys.executable, "-m", "filmflow.cli", "demo"], cwd=ROOT, capture_output=True,
                           text=True, timeout=60)
     assert done.returncode == 2 and "--out" in done.stderr
+
+
+def test_sigterm_keeps_the_last_state_and_a_summary(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(TINY.replace("end = 3e-4", "end = 10.0"))
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "filmflow.cli", "run", str(cfg), "--out", str(out), "--quiet"],
+                            cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            csv = out / "diagnostics.csv"
+            if csv.exists() and csv.read_text().count("\n") >= 3:
+                break
+            time.sleep(0.1)
+        proc.terminate()
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 143 and "terminated" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["steps"] >= 1
+    assert read_snapshot(list_snapshots(out)[-1])["step"] == summary["steps"]
 
 
 @pytest.mark.slow
