@@ -369,3 +369,139 @@ class CellLayer:
         m = np.zeros(self.N, dtype=bool)
         m[:self.ubasis.N] = mask & (self.component == 2) & self.top
         return float(r[m].sum())
+
+
+# ---------------------------------------------------------------------------------------------
+# case 1: rigid flat punch on the pillar top
+
+
+def _punch_summary(delta, w_alpha, w_beta):
+    return {"delta": float(delta), "protrusion_alpha": float(delta - w_alpha),
+            "protrusion_beta": float(delta - w_beta)}
+
+
+def fem_flat_punch_cell(period=17e-6, radius=3.5e-6, thickness=17e-6, young=1.365e6,
+                        poisson=0.499, pressure=1e5, mesh_size=None, edge_size=None,
+                        grading=None, formulation="mixed", solver="auto"):
+    """Case 1 on the 3D 1/8 cell: frictionless rigid flat punch of ``radius`` (m) on the pillar
+    top, mean normal traction ``pressure`` (Pa) over the cell, the rest of the top free.
+
+    Solved once for ``w = 1`` on the disc (u_z = -1, shear free), then scaled by linearity so
+    that the punch force over the 1/8-cell area ``d^2/8`` equals ``pressure``. Returns a dict:
+    ``delta`` (m, the punch indentation), ``protrusion_alpha = delta - w(alpha)`` and
+    ``protrusion_beta = delta - w(beta)`` (m), ``force`` (N, per full cell), ``mesh_size``,
+    ``dofs``, ``vertices``, ``iterations``, ``wall_time`` (s).
+    """
+    start = time.perf_counter()
+    mesh = cell_mesh(period, radius, thickness, mesh_size=mesh_size, edge_size=edge_size,
+                     grading=grading)
+    layer = CellLayer(mesh, period, young, poisson, formulation=formulation, solver=solver)
+    half = period / 2
+    x = layer.doflocs
+    disc = np.hypot(x[0] - half, x[1] - half) <= radius * (1 + 1e-9)
+    u = layer.solve(prescribed_w=(disc, 1.0))
+    # the body pushes back on the punch: reaction on the body is along -z
+    force8 = -layer.reaction_z(u, disc)
+    scale = pressure * period**2 / 8 / force8
+    w_beta, w_alpha = scale * layer.top_w(u, [(0.0, 0.0), (half, 0.0)])
+    out = _punch_summary(scale, w_alpha, w_beta)
+    out.update(force=float(pressure * period**2),
+               mesh_size=float(period / 8 if mesh_size is None else mesh_size),
+               dofs=int(layer.N), vertices=int(mesh.p.shape[1]),
+               iterations=int(layer.last_iterations),
+               wall_time=time.perf_counter() - start)
+    return out
+
+
+def spectral_flat_punch_cell(period=17e-6, radius=3.5e-6, thickness=17e-6, young=1.365e6,
+                             poisson=0.499, pressure=1e5, cells=512, rtol=1e-10):
+    """The same case-1 punch on the full periodic cell, spectral: :class:`BondedLayer` on an
+    ``cells`` x ``cells`` grid of sample points ``x_i = i d / n`` (beta at index (0, 0), alpha at
+    (n/2, 0), the pillar centre at (n/2, n/2)).
+
+    Solves ``(G q)_i = 1`` for the traction q supported on the disc samples
+    ``|r_i - P| < radius`` (conjugate gradients on the compliance restricted to the disc, SPD),
+    then scales to ``mean(q) = pressure``. Independent of :mod:`elastic.contact`; a reference
+    for this module's tests. Returns the dict of :func:`fem_flat_punch_cell`'s three lengths
+    plus ``cells`` and ``iterations``.
+    """
+    n = int(cells)
+    if n % 2:
+        raise ValueError("cells must be even (alpha and the pillar centre are grid points)")
+    if poisson >= 0.5:
+        raise ValueError("the k = 0 mode of an incompressible layer carries no displacement: "
+                         "use poisson < 1/2")
+    op = BondedLayer((n, n), (period, period), young, poisson, thickness=thickness)
+    xs = np.arange(n) * period / n
+    X, Y = np.meshgrid(xs, xs, indexing="ij")
+    disc = np.hypot(X - period / 2, Y - period / 2) < radius
+    m = int(disc.sum())
+    buf = np.zeros((n, n))
+
+    def matvec(v):
+        buf[disc] = v
+        return op.displacement(buf)[disc]
+
+    A = scipy.sparse.linalg.LinearOperator((m, m), matvec=matvec, dtype=float)
+    count = [0]
+
+    def callback(_):
+        count[0] += 1
+
+    q, info = scipy.sparse.linalg.cg(A, np.ones(m), rtol=rtol, atol=0.0, maxiter=5000,
+                                     callback=callback)
+    if info != 0:
+        raise RuntimeError("spectral_flat_punch_cell: conjugate gradients did not converge")
+    buf[:] = 0.0
+    buf[disc] = q
+    scale = pressure / buf.mean()
+    w = op.displacement(buf * scale)
+    out = _punch_summary(scale, w[n // 2, 0], w[0, 0])
+    out.update(cells=n, iterations=count[0])
+    return out
+
+
+def fem_check(period=17e-6, thickness=17e-6, pressure=1e5, radius=3.5e-6, young=1.365e6,
+              poisson=0.499, mesh_size=None, cells=1024, formulation="mixed", solver="auto"):
+    """Case 1 (tall pillars, flat punch) of the unit cell: 3D finite elements against the
+    spectral bonded layer of the same ``thickness`` H (m).
+
+    The spectral side is :func:`elastic.solve_unitcell` (``height=inf``, ``contact="hard"``,
+    ``thickness=H``, ``cells``) when the package has it, else :func:`spectral_flat_punch_cell`;
+    ``spectral_solver`` names the one used. ``mesh_size`` (m, default d/12) is the coarse FEM
+    element size (see :func:`cell_mesh`).
+
+    Returns a dict: ``spectral`` and ``fem`` (each ``delta``, ``protrusion_alpha``,
+    ``protrusion_beta`` in m), ``rel_error`` (fem/spectral - 1 for each), ``spectral_solver``,
+    ``cells``, ``mesh_size``, ``dofs``, ``wall_time`` (s, FEM), ``spectral_wall_time`` (s).
+    """
+    import elastic
+
+    keys = ("delta", "protrusion_alpha", "protrusion_beta")
+    h = period / 12 if mesh_size is None else float(mesh_size)
+    start = time.perf_counter()
+    if hasattr(elastic, "solve_unitcell"):
+        res = elastic.solve_unitcell(period=period, radius=radius, height=math.inf, young=young,
+                                     poisson=poisson, pressure=pressure, contact="hard",
+                                     thickness=thickness, cells=cells)
+        spectral = {k: float(getattr(res, k)) for k in keys}
+        name = "elastic.solve_unitcell"
+    else:
+        res = spectral_flat_punch_cell(period, radius, thickness, young, poisson, pressure, cells)
+        spectral = {k: res[k] for k in keys}
+        name = "elastic.fem.spectral_flat_punch_cell"
+    spectral_time = time.perf_counter() - start
+    f = fem_flat_punch_cell(period, radius, thickness, young, poisson, pressure, mesh_size=h,
+                            formulation=formulation, solver=solver)
+    return {
+        "spectral": spectral,
+        "fem": {k: f[k] for k in keys},
+        "rel_error": {k: f[k] / spectral[k] - 1.0 for k in keys},
+        "spectral_solver": name,
+        "cells": int(cells),
+        "thickness": float(thickness),
+        "mesh_size": h,
+        "dofs": f["dofs"],
+        "wall_time": f["wall_time"],
+        "spectral_wall_time": spectral_time,
+    }

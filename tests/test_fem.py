@@ -33,3 +33,71 @@ def test_fourier_mode_matches_layer_formula_and_converges(poisson):
     assert coarse < 0.012
     assert fine < 0.0015
     assert fine < coarse / 3
+
+
+def test_cell_mesh_fills_the_prism_and_has_the_points():
+    mesh = fem.cell_mesh(D, 3.5e-6, H, mesh_size=D / 6)
+    p, t = mesh.p, mesh.t
+    a, b, c, d = (p[:, t[i]] for i in range(4))
+    vol = np.abs(np.einsum("ij,ij->j", b - a, np.cross(c - a, d - a, axis=0))) / 6
+    assert vol.min() > 0
+    assert vol.sum() == pytest.approx(H * D**2 / 8, rel=1e-12)
+    top = p[:, np.abs(p[2]) < 1e-15]
+    for x, y in [(0, 0), (D / 2, 0), (D / 2, D / 2)]:
+        assert np.hypot(top[0] - x, top[1] - y).min() < 1e-15
+    # the punch edge is meshed: top vertices on the circle |r - P| = r_p
+    rho = np.hypot(top[0] - D / 2, top[1] - D / 2)
+    assert np.sum(np.abs(rho - 3.5e-6) < 1e-12) >= 4
+
+
+def test_spectral_reference_agrees_with_solve_unitcell():
+    import elastic
+
+    if not hasattr(elastic, "solve_unitcell"):
+        pytest.skip("elastic.solve_unitcell not available")
+    ours = fem.spectral_flat_punch_cell(thickness=H, cells=128)
+    theirs = elastic.solve_unitcell(period=D, radius=3.5e-6, height=math.inf, young=E, poisson=0.499,
+                                    pressure=1e5, contact="hard", thickness=H, cells=128)
+    for key in ("delta", "protrusion_alpha", "protrusion_beta"):
+        assert getattr(theirs, key) == pytest.approx(ours[key], rel=1e-4)
+
+
+def punch_errors(mesh_size, thickness=H, formulation="mixed", cells=512):
+    spectral = fem.spectral_flat_punch_cell(thickness=thickness, cells=cells)
+    f = fem.fem_flat_punch_cell(thickness=thickness, mesh_size=mesh_size, formulation=formulation)
+    return np.array([f[k] / spectral[k] - 1 for k in ("delta", "protrusion_alpha", "protrusion_beta")])
+
+
+def test_flat_punch_fem_matches_spectral_and_error_falls():
+    # measured at H = d (spectral 1024^2): -2.7%, -0.9%, -0.6% on delta at d/4, d/8, d/12;
+    # the protrusions follow within 0.1%. The spectral value itself moves by ~0.3% from
+    # 512^2 to 1024^2 (pixelated punch edge), which bounds what the finest mesh can show.
+    errors = [np.abs(punch_errors(D / div)).max() for div in (4, 8, 12)]
+    assert errors[1] < 0.02
+    assert errors[2] < 0.012
+    assert errors[0] > errors[1] > errors[2]
+
+
+def test_mixed_form_does_not_lock():
+    # nu = 0.499: pure P2 displacement elements are 2.8% too stiff at d/8 (0.2% at nu = 0.3)
+    mixed = punch_errors(D / 8)
+    displacement = punch_errors(D / 8, formulation="displacement")
+    assert np.abs(mixed[0]) < 0.5 * np.abs(displacement[0])
+
+
+def test_fem_check_reports_both_solvers():
+    out = fem.fem_check(thickness=H, mesh_size=D / 6, cells=256)
+    for side in ("spectral", "fem"):
+        assert set(out[side]) == {"delta", "protrusion_alpha", "protrusion_beta"}
+    assert out["dofs"] > 1000 and out["wall_time"] > 0
+    assert out["spectral_solver"] in ("elastic.solve_unitcell", "elastic.fem.spectral_flat_punch_cell")
+    for key, err in out["rel_error"].items():
+        assert err == pytest.approx(out["fem"][key] / out["spectral"][key] - 1)
+        assert abs(err) < 0.03
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("ratio", [0.5, 1.0, 4.0])
+def test_flat_punch_within_one_percent_at_d16(ratio):
+    errors = punch_errors(D / 16, thickness=ratio * D, cells=1024)
+    assert np.abs(errors).max() < 0.01
