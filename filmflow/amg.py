@@ -4,7 +4,8 @@ hierarchy kept across solves.
 Inside a time step the film matrix changes little from one fixed-point iteration to the
 next, so a hierarchy built for an earlier matrix is still a good preconditioner (the Krylov
 method corrects the difference). The hierarchy is rebuilt when the last solve needed more
-than ``rebuild_iterations`` Krylov iterations, or after ``max_reuse`` uses.
+than ``growth`` times the Krylov iterations of the first solve after the last build (plus
+``slack``), or after ``max_reuse`` uses.
 """
 
 import pyamg
@@ -12,14 +13,16 @@ from fipy.solvers.scipy.preconditioners.scipyPreconditioner import ScipyPrecondi
 
 
 class ReusedAMGPreconditioner(ScipyPreconditioner):
-    def __init__(self, rebuild_iterations=30, max_reuse=50, **amg_options):
-        self.rebuild_iterations = rebuild_iterations
+    def __init__(self, growth=1.5, slack=5, max_reuse=200, **amg_options):
+        self.growth = growth
+        self.slack = slack
         self.max_reuse = max_reuse
         self.amg_options = amg_options
         self.hierarchy = None
         self.builds = 0
         self.uses = 0
         self._since_build = 0
+        self._baseline = None
         self.last_iterations = 0
 
     def invalidate(self):
@@ -27,14 +30,18 @@ class ReusedAMGPreconditioner(ScipyPreconditioner):
         self.hierarchy = None
 
     def _applyToMatrix(self, matrix):
+        if self._since_build == 1:
+            self._baseline = self.last_iterations
         stale = (self.hierarchy is None or self._since_build >= self.max_reuse
-                 or self.last_iterations > self.rebuild_iterations
+                 or (self._baseline is not None
+                     and self.last_iterations > self.growth * self._baseline + self.slack)
                  or self.hierarchy.levels[0].A.shape != matrix.shape)
         if stale:
             # copy: FiPy reassembles its matrix in place, which would corrupt the finest level
             self.hierarchy = pyamg.smoothed_aggregation_solver(matrix.tocsr(copy=True), **self.amg_options)
             self.builds += 1
             self._since_build = 0
+            self._baseline = None
         self._since_build += 1
         self.uses += 1
         return self.hierarchy.aspreconditioner(cycle="V"), matrix

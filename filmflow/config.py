@@ -225,7 +225,7 @@ class SolverConfig(_Section):
                               high_open=True)
     max_iterations: int = _param(60, "", "fixed-point iterations before the step is rejected", low=1,
                                  low_open=False)
-    anderson_depth: int = _param(6, "", "Anderson mixing depth (0 = plain fixed point)", low=0, low_open=False)
+    anderson_depth: int = _param(20, "", "Anderson mixing depth (0 = plain fixed point)", low=0, low_open=False)
     linear_tolerance: float = _param(1e-10, "", "relative tolerance of the linear solves", low=0, high=1,
                                      high_open=True)
 

@@ -28,6 +28,7 @@ import time as _time
 
 import numpy as np
 import fipy
+from threadpoolctl import threadpool_limits
 from fipy.solvers.scipy import LinearGMRESSolver
 
 import elastic
@@ -78,7 +79,7 @@ class CoupledFilm:
 
     def __init__(self, grid, young, poisson, sphere_radius, viscosity, force, topography=None,
                  operator="free", rigid=False, surface_velocity=True, tolerance=1e-8,
-                 max_iterations=60, anderson_depth=6, linear_tolerance=1e-10, disjoining=None):
+                 max_iterations=60, anderson_depth=20, linear_tolerance=1e-10, disjoining=None):
         self.grid = grid
         self.young, self.poisson = young, poisson
         self.contact_modulus = elastic.contact_modulus(young, poisson)
@@ -107,6 +108,9 @@ class CoupledFilm:
             self.stiffness_a = self.contact_modulus * k0 / 4
             self.stiffness_b = self.contact_modulus / (4 * k0)
         self._q_guess = None
+        # the thick outer film turns traction errors into large flux errors (M ~ h^3): solve
+        # the free-surface traction far below the fixed-point tolerance, or the map is noisy
+        self.traction_rtol = 1e-13
         self._build_fipy(linear_tolerance)
 
     # ---------------------------------------------------------------- FiPy pieces
@@ -135,7 +139,12 @@ class CoupledFilm:
             self._rigid_eq = fipy.DiffusionTerm(coeff=M, var=self._phi) == 1.0
         else:
             b = self.stiffness_b
+            # Newton part of the mobility: -div(M'(h) dh grad p) = div(u dh), u = -M' grad p
+            self._p_frozen = fipy.CellVariable(mesh=mesh)
+            self._p_frozen.constrain(0.0, self.grid.open_faces)
+            u = -(self._h.faceValue**2 / (4.0 * self.viscosity)) * self._p_frozen.faceGrad
             self._increment_eq = (fipy.ImplicitSourceTerm(coeff=self._inv_dt, var=self._dh)
+                                  + fipy.UpwindConvectionTerm(coeff=u, var=self._dh)
                                   == fipy.DiffusionTerm(coeff=M * self._c.faceValue, var=self._dh)
                                   - fipy.DiffusionTerm(coeff=(M, b), var=self._dh)
                                   - self._rhs)
@@ -170,7 +179,7 @@ class CoupledFilm:
         g = self.grid
         full = g.unfold(h - self.g0)
         if self.operator_name == "free":
-            qa = self.operator.traction(full, x0=self._q_guess)
+            qa = self.operator.traction(full, x0=self._q_guess, rtol=self.traction_rtol)
             self._q_guess = qa
             apex = (qa.sum() * g.cell_area - self.force) / self._unit_load
             q = qa - apex * self._unit_traction
@@ -225,9 +234,21 @@ class CoupledFilm:
     # ---------------------------------------------------------------- the step
     def step(self, state, dt):
         """Advance ``state`` by one backward-Euler step of ``dt`` (s); see the module docstring."""
-        if self.rigid:
-            return self._rigid_step(state, dt)
-        return self._soft_step(state, dt)
+        # one BLAS thread: the step's vector operations are small, and OpenBLAS threads
+        # spin-waiting on a shared 2-core machine made them 5x slower (measured)
+        with threadpool_limits(limits=1, user_api="blas"):
+            if self.rigid:
+                return self._rigid_step(state, dt)
+            return self._soft_step(state, dt)
+
+    def _solve_increment(self, rhs):
+        """FiPy solve of ``dh/dt - div(M c grad dh) + div(M grad(b lap dh)) = -rhs``."""
+        g = self.grid
+        self._rhs.setValue(g.to_fipy(rhs))
+        self._dh.setValue(0.0)
+        self._increment_eq.solve(var=self._dh, solver=self.linear_solver)
+        self.precon.last_iterations = self.linear_solver.convergence.iterations
+        return g.from_fipy(self._dh.value)
 
     def _residual(self, h, p, h_old, u_old, dt, q):
         div_p = self._pressure_divergence(h, p)
@@ -258,11 +279,8 @@ class CoupledFilm:
             # increment: c = a - Pi'(h) keeps the local operator positive where Pi is repulsive
             self._c.setValue(g.to_fipy(np.broadcast_to(self.stiffness_a - dpi, g.shape)))
             self._h.setValue(g.to_fipy(h))
-            self._rhs.setValue(g.to_fipy(r))
-            self._dh.setValue(0.0)
-            self._increment_eq.solve(var=self._dh, solver=self.linear_solver)
-            self.precon.last_iterations = self.linear_solver.convergence.iterations
-            dh = g.from_fipy(self._dh.value)
+            self._p_frozen.setValue(g.to_fipy(p))
+            dh = self._solve_increment(r)
             change = float(np.sqrt(np.mean(dh**2)) / scale)
             history.append(max(residual, change))
             if not np.isfinite(history[-1]):
