@@ -129,7 +129,7 @@ def cell_mesh(period=17e-6, radius=3.5e-6, thickness=17e-6, mesh_size=None, edge
     p2, tri = _cell_triangulation(half, radius, size)
     z = -_graded(0.0, thickness, lambda s: np.minimum(depth_growth * h, he + g * s))
     nv, nz = len(p2), len(z)
-    p = np.vstack([np.tile(p2[:, 0], nz), np.tile(p2[:, 1], nz), np.repeat(z, nv)])
+    p = np.ascontiguousarray(np.vstack([np.tile(p2[:, 0], nz), np.tile(p2[:, 1], nz), np.repeat(z, nv)]))
     tri = np.sort(tri, axis=1)
     a, b, c = tri.T
     tets = []
@@ -138,7 +138,7 @@ def cell_mesh(period=17e-6, radius=3.5e-6, thickness=17e-6, mesh_size=None, edge
         tets.append(np.stack([a + lo, b + lo, c + lo, c + hi], axis=1))
         tets.append(np.stack([a + lo, b + lo, b + hi, c + hi], axis=1))
         tets.append(np.stack([a + lo, a + hi, b + hi, c + hi], axis=1))
-    t = np.concatenate(tets).T
+    t = np.ascontiguousarray(np.concatenate(tets).T)
     return skfem.MeshTet(p, t)
 
 
@@ -150,7 +150,13 @@ class CellLayer:
     """The assembled 1/8-cell layer: stiffness, symmetry constraints, top-surface loads.
 
     ``formulation``: ``"mixed"`` (Taylor-Hood P2-P1, locking free) or ``"displacement"``
-    (P2 only). Build once per mesh and material, then call :meth:`solve`.
+    (P2 only: at nu = 0.499 it is ~3% too stiff at d/8, see the tests). ``solver``:
+    ``"direct"`` (SuperLU), ``"iterative"`` (MINRES, or CG for ``"displacement"``, with
+    smoothed-aggregation AMG to ``rtol``) or ``"auto"`` (direct below 15000 unknowns).
+
+    Constraints: u = 0 at z = -H; mirror planes u_y = 0 on y = 0, u_x = 0 on x = d/2 and
+    u_x = u_y on y = x (one tangential unknown per diagonal-face dof, eliminated through
+    u = T a + g). Build once per mesh and material, then call :meth:`solve`.
     """
 
     def __init__(self, mesh, period, young, poisson, formulation="mixed", solver="auto",

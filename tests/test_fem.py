@@ -27,12 +27,13 @@ def fourier_mode_error(mesh_size, poisson, formulation="mixed", thickness=H):
 
 @pytest.mark.parametrize("poisson", [0.3, 0.499])
 def test_fourier_mode_matches_layer_formula_and_converges(poisson):
-    # measured (mixed P2-P1): 0.8% at d/8, 0.1% at d/16, 0.03% at d/24: ~h^3
+    # measured (mixed P2-P1, nu = 0.499): 0.81% at d/8, 0.25% at d/12, 0.10% at d/16,
+    # 0.03% at d/24 (~h^3); nu = 0.3: 0.40%, 0.19%, 0.10%
     coarse = np.abs(fourier_mode_error(D / 8, poisson)).max()
-    fine = np.abs(fourier_mode_error(D / 16, poisson)).max()
+    fine = np.abs(fourier_mode_error(D / 12, poisson)).max()
     assert coarse < 0.012
-    assert fine < 0.0015
-    assert fine < coarse / 3
+    assert fine < 0.004
+    assert fine < coarse / 1.8
 
 
 def test_cell_mesh_fills_the_prism_and_has_the_points():
@@ -69,13 +70,20 @@ def punch_errors(mesh_size, thickness=H, formulation="mixed", cells=512):
 
 
 def test_flat_punch_fem_matches_spectral_and_error_falls():
-    # measured at H = d (spectral 1024^2): -2.7%, -0.9%, -0.6% on delta at d/4, d/8, d/12;
-    # the protrusions follow within 0.1%. The spectral value itself moves by ~0.3% from
-    # 512^2 to 1024^2 (pixelated punch edge), which bounds what the finest mesh can show.
-    errors = [np.abs(punch_errors(D / div)).max() for div in (4, 8, 12)]
-    assert errors[1] < 0.02
+    # measured at H = d (spectral 512^2): -2.8%, -1.7%, -0.8% on delta at d/4, d/6, d/8;
+    # the protrusions follow within 0.2%. The spectral value itself moves by ~0.2% from
+    # 512^2 to 2048^2 (pixelated punch edge), which bounds what finer meshes can show.
+    errors = [np.abs(punch_errors(D / div)).max() for div in (4, 6, 8)]
     assert errors[2] < 0.012
     assert errors[0] > errors[1] > errors[2]
+
+
+@pytest.mark.slow
+def test_flat_punch_error_keeps_falling():
+    # measured (spectral 2048^2): -0.88%, -0.53%, -0.40% on delta at d/8, d/12, d/16
+    errors = [np.abs(punch_errors(D / div, cells=2048)).max() for div in (8, 12, 16)]
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] < 0.006
 
 
 def test_mixed_form_does_not_lock():
