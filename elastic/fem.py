@@ -467,10 +467,10 @@ def spectral_flat_punch_cell(period=17e-6, radius=3.5e-6, thickness=17e-6, young
     return out
 
 
-def fem_check(period=17e-6, thickness=17e-6, pressure=1e5, radius=3.5e-6, young=1.365e6,
+def fem_check(period=17e-6, thickness=None, pressure=1e5, radius=3.5e-6, young=1.365e6,
               poisson=0.499, mesh_size=None, cells=1024, formulation="mixed", solver="auto"):
     """Case 1 (tall pillars, flat punch) of the unit cell: 3D finite elements against the
-    spectral bonded layer of the same ``thickness`` H (m).
+    spectral bonded layer of the same ``thickness`` H (m, default H = d_p).
 
     The spectral side is :func:`elastic.solve_unitcell` (``height=inf``, ``contact="hard"``,
     ``thickness=H``, ``cells``) when the package has it, else :func:`spectral_flat_punch_cell`;
@@ -484,6 +484,7 @@ def fem_check(period=17e-6, thickness=17e-6, pressure=1e5, radius=3.5e-6, young=
     import elastic
 
     keys = ("delta", "protrusion_alpha", "protrusion_beta")
+    thickness = period if thickness is None else float(thickness)
     h = period / 12 if mesh_size is None else float(mesh_size)
     start = time.perf_counter()
     if hasattr(elastic, "solve_unitcell"):
