@@ -221,7 +221,7 @@ class SolverConfig(_Section):
     """``[solver]``: the fixed-point iteration of one implicit step and its linear solves."""
 
     name = "solver"
-    tolerance: float = _param(1e-8, "", "relative tolerance that stops the fixed-point iteration", low=0, high=1,
+    tolerance: float = _param(1e-6, "", "relative RMS tolerance (residual and change of h) that stops the fixed-point iteration", low=0, high=1,
                               high_open=True)
     max_iterations: int = _param(60, "", "fixed-point iterations before the step is rejected", low=1,
                                  low_open=False)

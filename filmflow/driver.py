@@ -3,7 +3,8 @@ step, asks :mod:`filmflow.diagnostics` for a row after every accepted step and h
 snapshots to a writer (:class:`filmflow.io.RunWriter`, or None to keep nothing on disk).
 
 Step-size control (:class:`StepControl`): a step that converged in at most
-``grow_below * solver.max_iterations`` fixed-point iterations makes the next one ``grow`` times
+``grow_below * solver.max_iterations`` (default 3/4: the fixed point needs 25-50 iterations
+at any step size, so the count says little about the step) fixed-point iterations makes the next one ``grow`` times
 longer; a step that did not converge (or came back with non-finite fields) is retried
 ``shrink`` times shorter. Steps never exceed ``time.dt_max`` nor overshoot ``time.end``; a
 step below ``time.dt_min`` stops the run.
@@ -31,7 +32,7 @@ class StepControl:
 
     grow: float = 1.5
     shrink: float = 0.5
-    grow_below: float = 1 / 3
+    grow_below: float = 0.75
 
     def __post_init__(self):
         if not (self.grow >= 1 and 0 < self.shrink < 1 and 0 <= self.grow_below <= 1):
