@@ -439,13 +439,17 @@ def demo_config():
     a = 35 um with R = 0.28 mm keeps the paper's contact pressure (a/R = 0.125, p0 = 145 kPa);
     F = 4 E* a^3 / (3 R) = 0.37 mN. d_p = 25 um (force per pillar above F1 in the paper); the
     edge is widened to 5 um so that 128 cells over 160 um (dx = 1.25 um) resolve it, and the
-    quarter domain (64^2 cells) halves the work twice.
+    quarter domain (64^2 cells) halves the work twice. It ends at 3 ms: the liquid has been
+    squeezed off the pillar tops to films of ~0.1 um (from 0.3 um) while the valleys keep
+    theirs; later the pillar-top films thin without bound (no disjoining pressure yet) and
+    the steps shrink.
     """
     return Config.from_dict({
         "elastomer": {"radius": 0.28e-3},
         "load": {"force": 3.7e-4},
         "substrate": {"period": 25e-6, "rows": 6, "edge_width": 5e-6},
         "domain": {"half_width": 80e-6, "cells": 128, "symmetry": "quarter"},
-        "time": {"end": 1.0, "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-5, "dt_max": 0.1},
+        "time": {"end": 3e-3, "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-5, "dt_max": 0.1},
         "output": {"every": 5},
+        "solver": {"max_iterations": 80},
     })
