@@ -267,8 +267,8 @@ class CoupledFilm:
         mixer = Anderson(self.anderson_depth)
         h = h_old.copy()
         history = []
-        # root-mean-square norms: the max norm is dominated by the thick-film corners of the
-        # domain, where the nonlocal elastic response converges slowest and matters least
+        # root-mean-square norms: the max norm is set by a few thick-film cells in the corners
+        # of the domain, where the nonlocal elastic response converges slowest
         scale = float(np.sqrt(np.mean(h_old**2)))
         for it in range(1, self.max_iterations + 1):
             q, w, apex = self.elastic_response(h)
@@ -292,12 +292,12 @@ class CoupledFilm:
                 return StepResult(new, dt, True, it, residual, outflow=outflow, history=history)
             h_next = mixer(h, dh)
             if not (h_next > 0).all():
-                # Anderson overshoot into h <= 0: fall back to the plain, damped increment
+                # Anderson overshoot into h <= 0: restart the mixing from the plain increment,
+                # shortened to at most half the way to h = 0 in every cell
                 mixer = Anderson(self.anderson_depth)
-                h_next = h + dh
-                if not (h_next > 0).all():
-                    theta = 0.5 * float(np.min(np.where(dh < 0, -h / np.where(dh < 0, dh, -1), 1.0)))
-                    h_next = h + theta * dh
+                shrinking = dh < 0
+                reach = np.min(h[shrinking] / -dh[shrinking]) if shrinking.any() else np.inf
+                h_next = h + min(1.0, 0.5 * reach) * dh
             h = h_next
         last = FilmState(state.time + dt, h, p, w, q, apex)
         return StepResult(last, dt, False, self.max_iterations, history[-1], history=history,
@@ -339,7 +339,7 @@ class CoupledFilm:
                 outflow = -(self.grid.integral(new.h) - self.grid.integral(state.h))
                 return StepResult(new, dt, True, it, history[-1], outflow=outflow, history=history)
             d0, d1, f0 = d1, d1 - f1 * (d1 - d0) / (f1 - f0), f1
-            if not d1 > -self.topography.min() - self.g0.min() + 0.0:
+            if not d1 + self.g0.min() > 0:
                 return StepResult(state, dt, False, it, np.inf, history=history,
                                   message="the sphere reached the substrate (apex <= 0)")
         return StepResult(state, dt, False, self.max_iterations, history[-1], history=history,

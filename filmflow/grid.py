@@ -68,10 +68,3 @@ class FilmGrid:
     def integral(self, a):
         """Full-plane integral of a cell field: ``weight * sum(a) * dx dy``."""
         return self.weight * self.cell_area * float(np.sum(a))
-
-    def centre_value(self, a):
-        """Value at the origin: mean of the four cells around it (one cell for the quarter)."""
-        if self.symmetry == "quarter":
-            return float(a[0, 0])
-        i = self.shape[0] // 2
-        return float(a[i - 1:i + 1, i - 1:i + 1].mean())

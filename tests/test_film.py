@@ -7,6 +7,7 @@ import pytest
 from elastic import reference as ref
 from filmflow import reference as fref
 from filmflow.coupling import CoupledFilm
+from filmflow.diagnostics import center_value
 from filmflow.grid import FilmGrid
 
 ETA, R, F, H0 = 0.2646, 1e-3, 1e-3, 1e-6
@@ -78,7 +79,7 @@ def test_soft_step_converges_and_balances_the_load(hertz_step):
     assert model.grid.integral(result.state.q) == pytest.approx(model.force, rel=1e-6)
     assert result.state.time == pytest.approx(1e-4)
     # the film thins under the load
-    assert model.grid.centre_value(result.state.h) < model.grid.centre_value(state.h)
+    assert center_value(model.grid, result.state.h) < center_value(model.grid, state.h)
 
 
 def test_hertz_start_carries_the_hertz_pressure(hertz_step):
