@@ -139,12 +139,7 @@ class CoupledFilm:
             self._rigid_eq = fipy.DiffusionTerm(coeff=M, var=self._phi) == 1.0
         else:
             b = self.stiffness_b
-            # Newton part of the mobility: -div(M'(h) dh grad p) = div(u dh), u = -M' grad p
-            self._p_frozen = fipy.CellVariable(mesh=mesh)
-            self._p_frozen.constrain(0.0, self.grid.open_faces)
-            u = -(self._h.faceValue**2 / (4.0 * self.viscosity)) * self._p_frozen.faceGrad
             self._increment_eq = (fipy.ImplicitSourceTerm(coeff=self._inv_dt, var=self._dh)
-                                  + fipy.UpwindConvectionTerm(coeff=u, var=self._dh)
                                   == fipy.DiffusionTerm(coeff=M * self._c.faceValue, var=self._dh)
                                   - fipy.DiffusionTerm(coeff=(M, b), var=self._dh)
                                   - self._rhs)
@@ -279,7 +274,6 @@ class CoupledFilm:
             # increment: c = a - Pi'(h) keeps the local operator positive where Pi is repulsive
             self._c.setValue(g.to_fipy(np.broadcast_to(self.stiffness_a - dpi, g.shape)))
             self._h.setValue(g.to_fipy(h))
-            self._p_frozen.setValue(g.to_fipy(p))
             dh = self._solve_increment(r)
             change = float(np.sqrt(np.mean(dh**2)) / scale)
             history.append(max(residual, change))
