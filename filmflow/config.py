@@ -232,11 +232,12 @@ class SolverConfig(_Section):
 
 @dataclass(frozen=True)
 class WettingConfig(_Section):
-    """``[wetting]`` (reserved, not used yet): disjoining pressure
-    ``Pi(h) = B [(h*/h)^n - (h*/h)^m]``, ``B = (n-1)(m-1) W / ((n-m) h*)``."""
+    """``[wetting]``: disjoining pressure ``Pi(h) = B [(h*/h)^n - (h*/h)^m]``,
+    ``B = (n-1)(m-1) W / ((n-m) h*)`` (:mod:`filmflow.wetting`). Dewetting runs with it are not
+    validated yet."""
 
     name = "wetting"
-    enabled: bool = _param(False, "", "partial wetting by a disjoining pressure (not implemented yet)")
+    enabled: bool = _param(False, "", "partial wetting by a disjoining pressure (dewetting runs not validated yet)")
     contact_angle: float = _param(30.0, "deg", "equilibrium contact angle theta", low=0, high=180, high_open=True)
     surface_tension: float = _param(0.022, "N/m", "liquid surface tension gamma_L", low=0)
     precursor: float = _param(20e-9, "m", "precursor (dry) film thickness h*", low=0)

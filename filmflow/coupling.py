@@ -37,6 +37,7 @@ from elastic import topography as topo
 from .amg import ReusedAMGPreconditioner
 from .grid import FilmGrid
 from .state import FilmState, StepResult
+from .wetting import DisjoiningPressure
 
 
 def mobility(h, viscosity):
@@ -74,7 +75,8 @@ class CoupledFilm:
     eta (Pa s), ``force`` F (N), ``topography`` z_topo on the grid (m), ``operator``
     "free" | "periodic", ``rigid`` (no elastomer deformation), ``surface_velocity`` (keep
     the tangential elastomer velocity term), ``tolerance`` (relative, fixed point),
-    ``max_iterations``, ``anderson_depth``, ``linear_tolerance``.
+    ``max_iterations``, ``anderson_depth``, ``linear_tolerance``, ``disjoining`` (a
+    :class:`filmflow.wetting.DisjoiningPressure`, or None for a fully wetting liquid).
     """
 
     def __init__(self, grid, young, poisson, sphere_radius, viscosity, force, topography=None,
@@ -348,10 +350,16 @@ def build_model(config):
     if np.isfinite(sub.period):
         centres = topo.square_array_centres(sub.period, sub.rows)
         z = topo.pillar_array(grid.x, grid.y, centres, sub.pillar_radius, sub.pillar_height, sub.edge_width)
+    if config.defect.enabled:
+        raise ValueError("defect.enabled = true: the chemical defect is not implemented yet; "
+                         "set defect.enabled = false")
+    disjoining = DisjoiningPressure.from_config(config.wetting) if config.wetting.enabled else None
+    if disjoining is not None and e.rigid:
+        raise ValueError("wetting.enabled = true needs a deformable elastomer (elastomer.rigid = false)")
     model = CoupledFilm(grid, e.young, e.poisson, e.radius, liq.viscosity, config.load.force, topography=z,
                         operator=e.operator, rigid=e.rigid, tolerance=sol.tolerance,
                         max_iterations=sol.max_iterations, anderson_depth=sol.anderson_depth,
-                        linear_tolerance=sol.linear_tolerance)
+                        linear_tolerance=sol.linear_tolerance, disjoining=disjoining)
     model.config = config
     t = config.time
 
