@@ -1,0 +1,264 @@
+"""Validation of the coupled soft-sphere film solver (issue 4).
+
+1. Soft limit: from an undeformed sphere 1 um above a flat substrate, fully wetting liquid, the
+   film drains and the film pressure tends to the Hertz pressure, the contact radius to
+   ``a = (3 F R / (4 E*))^(1/3)``.
+2. Grid refinement of ``h_center(t)`` from the Hertz start (second order in space).
+3. The tangential surface-velocity term: zero at nu = 1/2, small, positive at the centre and of
+   the size of the surface strain ``(1 - 2 nu)(1 + nu) p / (2 E)`` at nu = 0.3.
+
+Paper scales kept at a small contact: E = 1.365 MPa, R = 0.56 mm, a = 70 um (p0 = 145 kPa at
+nu = 0.499), eta = 0.2646 Pa s. Measured numbers and run times (loaded 2-core machine) are given
+at each test.
+"""
+
+import time
+
+import numpy as np
+import pytest
+
+import elastic
+from elastic import reference as ref
+from filmflow import diagnostics as dg
+from filmflow.coupling import CoupledFilm
+from filmflow.grid import FilmGrid
+
+E, NU, R, A, ETA = 1.365e6, 0.499, 0.56e-3, 70e-6, 0.2646
+GAP = 1e-6  # initial apex gap of the undeformed start (m)
+FILM = 0.3e-6  # film thickness of the Hertz start (m)
+
+
+def hertz_case(poisson=NU):
+    """(contact modulus, Hertz force for a = 70 um, peak pressure)."""
+    Es = elastic.contact_modulus(E, poisson)
+    return Es, ref.hertz_force(A, R, Es), ref.hertz_peak_pressure(A, R, Es)
+
+
+def soft_model(cells, half_width, poisson=NU, tolerance=1e-6, max_iterations=100, **kw):
+    _, force, _ = hertz_case(poisson)
+    return CoupledFilm(FilmGrid(half_width, cells, "quarter"), E, poisson, R, ETA, force,
+                       tolerance=tolerance, max_iterations=max_iterations, **kw)
+
+
+def march(model, state, dt, t_end, grow=1.5, dt_min=1e-7, on_step=None):
+    """Adaptive backward-Euler march to ``t_end``: x ``grow`` after a converged step, x0.5 and
+    retry after a failed one (never loosening the tolerance); fails the test if dt < dt_min."""
+    failures = []
+    while state.time < t_end * (1 - 1e-12):
+        dt = min(dt, t_end - state.time)
+        res = model.step(state, dt)
+        if not res.converged:
+            failures.append((state.time, dt, res.message))
+            dt *= 0.5
+            assert dt > dt_min, f"step collapsed at t = {state.time:.3e} s: {failures[-3:]}"
+            continue
+        state = res.state
+        if on_step is not None:
+            on_step(state)
+        dt *= grow
+    return state, failures
+
+
+def hertz_errors(model, p):
+    """(max |p - p_H| / p0 over r < 0.9 a, integral |p - p_H| dA / F)."""
+    g = model.grid
+    _, force, p0 = hertz_case(model.poisson)
+    r = np.hypot(g.X, g.Y)
+    exact = ref.hertz_pressure(r, p0, A)
+    inner = np.abs(p - exact)[r < 0.9 * A].max() / p0
+    return inner, g.integral(np.abs(p - exact)) / force
+
+
+def moment_radius(grid, p):
+    """Contact radius from pressure moments, exact for the Hertz profile:
+    ``(integral p dA)^2 / integral p^2 dA = 8 pi a^2 / 9``. Insensitive to the contact edge,
+    where a cell-centred field cannot follow the square-root edge of the Hertz pressure."""
+    return float(np.sqrt(9 * grid.integral(p) ** 2 / (8 * np.pi * grid.integral(p**2))))
+
+
+# ---------------------------------------------------------------------- 1. soft (Hertz) limit
+#
+# Why not the max norm over the whole contact: the Hertz pressure has a square-root edge,
+# p = p0 sqrt(2 (a - r)/a) near r = a, so a cell centre dx/2 inside the edge already differs by
+# ~p0 sqrt(dx/a) from any smooth profile, and the finite film adds the EHL edge zone (pressure
+# deficit at the thin rim of the dimple, pressure tail in the inlet) whose width shrinks only
+# like (h R / a^2)^(2/3) a. Measured at 96 cells over 1.5 a: max error at the edge cells 8% of
+# p0 for t = 1-14 s, not falling. The test therefore checks the pressure to 3% of p0 inside
+# r < 0.9 a (pointwise), the integral error int|p - p_H| dA / F (edge included), the moment
+# radius, and diagnostics.contact_radius (1% of the peak along y = 0) to 3% of a.
+#
+# The domain half-width 1.5 a is where the late-time film is already > 10 times the central
+# film (measured h(1.5 a) ~ 2 um at h_center ~ 0.1 um) and the pressure is < 1e-4 p0: the open
+# boundary p_f = 0 cuts nothing there. contact_radius needs dx well below 3% of a, because the
+# pressure falls from ~10% to ~0.5% of p0 within one cell at the rim: 96 cells over 1.5 a give
+# dx = a/32.
+
+@pytest.mark.slow
+def test_soft_sphere_drains_to_the_hertz_contact():
+    # measured (96 cells, ~29 steps, 295 s on the loaded machine); an exploratory run at
+    # t = 3.8 s: h_center = 0.097 um (from 1 um), inner error 0.8% p0, moment radius 0.996 a, contact_radius 1.026 a (1.045 a at 1.1 s,
+    # 1.017 a at 5.8 s: the inlet tail shrinks as the film drains), p_center 1.004 p0
+    model = soft_model(96, 1.5 * A)
+    g = model.grid
+    start = model.undeformed_state(GAP)
+    inner0, l1_0 = hertz_errors(model, start.p)
+    assert inner0 > 0.5 and l1_0 > 0.5  # the start is far from Hertz: nothing trivially true
+    history = []
+    state, failures = march(model, start, 1e-5, 4.0, on_step=lambda s: history.append(s))
+    h_c = dg.center_value(g, state.h)
+    # drained to a quasi-steady Hertz-like film: h_center below a tenth of the initial gap
+    assert h_c < 0.1 * GAP, h_c
+    # ... and the pressure has stopped changing: over the last step (dt ~ 1 s) the inner
+    # pressure moved by < 1% of p0 (measured 0.1%)
+    _, _, p0 = hertz_case()
+    r = np.hypot(g.X, g.Y)
+    assert np.abs(history[-1].p - history[-2].p)[r < 0.9 * A].max() < 0.01 * p0
+    inner, l1 = hertz_errors(model, state.p)
+    assert inner < 0.03, inner
+    assert l1 < 0.05, l1  # edge zone included (see above); measured below
+    assert moment_radius(g, state.p) == pytest.approx(A, rel=0.03)
+    assert dg.contact_radius(g, state.p) == pytest.approx(A, rel=0.03)
+    assert model.grid.integral(state.q) == pytest.approx(model.force, rel=1e-6)
+
+
+def test_soft_sphere_pressure_approaches_hertz():
+    # cheap version (48 cells over 1.5 a, dx = a/16; 12 steps to 0.4 s, 24 s): the pressure
+    # approaches Hertz monotonically once the load has arrived at the centre (t > 10 ms).
+    # Measured: int|p - p_H|/F 0.171 at 12.8 ms -> 0.077 at 0.1 s -> 0.047 at 0.4 s; inner
+    # error 0.117 -> 0.086 -> 0.037; moment radius 1.065 a -> 1.000 a -> 0.993 a; h_center
+    # 1.08 -> 0.56 -> 0.31 um. Bounds at 0.4 s: 6% and 5% (the edge zone is still ~a/10 wide
+    # at this film thickness and only 1.6 cells resolve it); the 3% check is the slow test.
+    model = soft_model(48, 1.5 * A)
+    g = model.grid
+    start = model.undeformed_state(GAP)
+    rows = []
+
+    def record(s):
+        rows.append((s.time, *hertz_errors(model, s.p), moment_radius(g, s.p), dg.center_value(g, s.h)))
+
+    t0 = time.perf_counter()
+    state, _ = march(model, start, 1e-4, 0.4, grow=2.0, on_step=record)
+    elapsed = time.perf_counter() - t0
+    rows = np.array(rows)
+    late = rows[rows[:, 0] > 0.01]
+    assert len(late) >= 5
+    # monotone approach of the integral error (the inner pointwise error lags at the rim)
+    assert np.all(np.diff(late[:, 2]) < 0), late[:, 2]
+    assert late[-1, 2] < 0.06, late[-1, 2]
+    assert late[-1, 1] < 0.05, late[-1, 1]
+    assert late[-1, 3] == pytest.approx(A, rel=0.03)
+    # the film is draining (after the dimple has formed) and stays in the thin-film regime
+    assert np.all(np.diff(late[:, 4]) < 0)
+    assert dg.center_value(g, state.h) < 0.5 * GAP
+    print(f"soft limit (cheap): {elapsed:.1f} s, rows (t, inner, l1, a_m, h_c):\n{rows}")
+
+
+# ---------------------------------------------------------------------- 2. grid refinement
+#
+# Hertz start (0.3 um film), 2.5 a half-width, the same steps (1, 2, 4, 8 ms) at every
+# resolution. Measured h_center (m):
+#    32 cells: 2.994935e-7 2.984914e-7 2.965296e-7 2.927651e-7
+#    64 cells: 2.994987e-7 2.985061e-7 2.965606e-7 2.928222e-7
+#   128 cells: 2.995000e-7 2.985099e-7 2.965687e-7 2.928366e-7
+# successive differences 5.2e-12 .. 5.7e-11 (32 -> 64) and 1.3e-12 .. 1.4e-11 (64 -> 128):
+# ratio 3.8-4.0, second order. Richardson: the 32-cell h_center is off by (4/3) x 5.7e-11
+# = 7.6e-11 m, 1.0% of the drained thickness h0 - h_center = 7.2e-9 m at 15 ms; 0.07% at 64.
+# Stated error: 2% of the drained thickness at 32 cells (dx = a/6.4; measured 0.8-1.0% at
+# 1-15 ms), 0.5% at 64.
+
+REFINE_STEPS = (1e-3, 2e-3, 4e-3, 8e-3)
+
+
+def refinement_run(cells):
+    # tolerance 1e-7: 128 cells stagnate near 8e-8 at dt = 2 ms (fails at 1e-8); the
+    # fixed-point error is then ~1e-7 x RMS h (20 um) = 2e-12 m, below the grid differences
+    model = soft_model(cells, 2.5 * A, tolerance=1e-7, max_iterations=150)
+    state = model.hertz_state(FILM)
+    out = []
+    for dt in REFINE_STEPS:
+        res = model.step(state, dt)
+        assert res.converged, (cells, state.time, dt, res.message)
+        state = res.state
+        out.append(dg.center_value(model.grid, state.h))
+    return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def refinement_32_64():
+    return refinement_run(32), refinement_run(64)
+
+
+def test_grid_refinement_of_h_center(refinement_32_64):
+    coarse, fine = refinement_32_64
+    drained = FILM - fine
+    assert np.all(drained > 0)
+    diff = np.abs(fine - coarse)
+    # stated error: 2% of the drained thickness (measured 0.8-1.0%, see above)
+    assert np.all(diff < 0.02 * drained), diff / drained
+    # and the difference is not zero: the grid does enter (else the test would be vacuous)
+    assert np.all(diff > 1e-4 * drained)
+    print('refinement', coarse, fine, diff / drained)
+
+
+@pytest.mark.slow
+def test_grid_refinement_is_second_order(refinement_32_64):
+    # 128 cells: ~60 s alone (160 s with the 32/64 runs on the loaded machine)
+    coarse, fine = refinement_32_64
+    finest = refinement_run(128)
+    d1, d2 = np.abs(fine - coarse), np.abs(finest - fine)
+    # second order gives 4 (measured 3.8-4.0); > 3 leaves room for the square-root edge
+    assert np.all(d1 / d2 > 3.0), d1 / d2
+    assert np.all(d2 < 0.005 * (FILM - finest))
+
+
+# ---------------------------------------------------------------------- 3. surface velocity
+
+def test_tangential_displacement_vanishes_at_half():
+    model = soft_model(32, 2.5 * A, poisson=0.5)
+    assert model.surface_velocity is False
+    q = model.hertz_state(FILM).q
+    ux, uy = model.tangential_displacement(q)
+    assert np.abs(ux).max() == 0.0 and np.abs(uy).max() == 0.0
+    # at nu = 0.499 the term is kept (tiny, but not switched off)
+    assert soft_model(32, 2.5 * A, poisson=0.499).surface_velocity is True
+
+
+def test_surface_velocity_term_at_nu_03():
+    """Undeformed start, 8 steps to 5 ms (the load concentrates at the centre: p_c -> 0.8 p0).
+
+    The elastomer surface moves radially inward as the traction builds (Johnson 3.41:
+    u_r = -(1 - 2nu)(1 + nu) p r / (2 E) under a uniform disc load), so v_e converges on the
+    centre and the term -div(h v_e / 2) carries liquid in: with the term, h_center is larger,
+    by about h_c (1 - 2 nu)(1 + nu) p_c / (2 E) (the surface strain times h). Measured (32 cells,
+    ~26 s for both runs): +2.98e-8 m against the estimate 2.3e-8 m; normal change of the centre
+    displacement w: 5.6 um; of h_center (no term): +1.7e-7 m (the dimple forms).
+    """
+    nu = 0.3
+    runs = {}
+    for sv in (True, False):
+        model = soft_model(32, 2.5 * A, poisson=nu, tolerance=1e-8, max_iterations=150,
+                           surface_velocity=sv)
+        assert model.surface_velocity is sv
+        start = state = model.undeformed_state(GAP)
+        dt = 1e-4
+        for _ in range(8):
+            res = model.step(state, dt)
+            assert res.converged, (sv, state.time, dt, res.message)
+            state = res.state
+            dt *= 1.5
+        runs[sv] = (model, start, state)
+    model, start, on = runs[True]
+    _, _, off = runs[False]
+    g = model.grid
+    hc = lambda s: dg.center_value(g, s.h)
+    _, _, p0 = hertz_case(nu)
+    p_c = dg.center_value(g, on.p)
+    assert p_c > 0.5 * p0  # the load has arrived at the centre
+    d_sv = hc(on) - hc(off)
+    estimate = hc(on) * (1 - 2 * nu) * (1 + nu) * p_c / (2 * E)
+    assert d_sv > 0, d_sv  # inward surface motion thickens the central film
+    assert 0.5 * estimate < d_sv < 2.0 * estimate, (d_sv, estimate)
+    # much smaller than the normal elastic motion of the surface at the centre
+    dw = abs(dg.center_value(g, off.w) - dg.center_value(g, start.w))
+    assert d_sv < 0.05 * dw, (d_sv, dw)
+    print(f'surface velocity: d_sv {d_sv:.3e} estimate {estimate:.3e} dw {dw:.3e} dh_normal {hc(off) - hc(start):.3e}')
