@@ -264,20 +264,20 @@ class CoupledFilm:
         mixer = Anderson(self.anderson_depth)
         h = h_old.copy()
         history = []
-        # root-mean-square norms: the max norm is set by a few thick-film cells in the corners
-        # of the domain, where the nonlocal elastic response converges slowest
-        scale = float(np.sqrt(np.mean(h_old**2)))
+        # errors relative to the local film thickness (RMS over cells): a norm relative to the
+        # mean thickness is dominated by the thick outer film and accepts a short step with the
+        # film unchanged; the max norm is set by a few corner cells that converge slowest
         for it in range(1, self.max_iterations + 1):
             q, w, apex = self.elastic_response(h)
             pi, dpi = self._disjoining(h)
             p = q - pi
             r, net_div = self._residual(h, p, h_old, u_old, dt, q)
-            residual = float(np.sqrt(np.mean(r**2)) * dt / scale)
+            residual = float(np.sqrt(np.mean((r * dt / h) ** 2)))
             # increment: c = a - Pi'(h) keeps the local operator positive where Pi is repulsive
             self._c.setValue(g.to_fipy(np.broadcast_to(self.stiffness_a - dpi, g.shape)))
             self._h.setValue(g.to_fipy(h))
             dh = self._solve_increment(r)
-            change = float(np.sqrt(np.mean(dh**2)) / scale)
+            change = float(np.sqrt(np.mean((dh / h) ** 2)))
             history.append(max(residual, change))
             if not np.isfinite(history[-1]):
                 return StepResult(state, dt, False, it, np.inf, history=history,

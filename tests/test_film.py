@@ -107,3 +107,18 @@ def test_outflow_is_the_flux_through_the_open_boundary(hertz_step):
     edge = (M[-1, :] * p[-1, :]).sum() * g.dy + (M[:, -1] * p[:, -1]).sum() * g.dx
     flux_out = g.weight * edge / (g.dx / 2) * result.dt
     assert flux_out == pytest.approx(result.outflow, rel=0.02)
+
+
+def test_short_steps_change_the_film_in_proportion_to_dt(hertz_step):
+    # the fixed point must not accept h = h_n for a short step: the convergence test is relative
+    # to the local film thickness (a norm relative to the mean thickness, dominated by the thick
+    # outer film, accepted unchanged films on a 250 um spot); for short steps the drainage at the
+    # centre is linear in dt
+    model, state, _, _ = hertz_step
+    drops = []
+    for dt in (1e-6, 1e-5):
+        result = model.step(state, dt)
+        assert result.converged and result.iterations > 1
+        drops.append(center_value(model.grid, state.h) - center_value(model.grid, result.state.h))
+    assert drops[0] > 0
+    assert drops[1] / drops[0] == pytest.approx(10.0, rel=0.01)
