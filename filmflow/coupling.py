@@ -74,13 +74,14 @@ class CoupledFilm:
     Parameters (SI): ``young`` E (Pa), ``poisson``, ``sphere_radius`` R (m), ``viscosity``
     eta (Pa s), ``force`` F (N), ``topography`` z_topo on the grid (m), ``operator``
     "free" | "periodic", ``rigid`` (no elastomer deformation), ``surface_velocity`` (keep
-    the tangential elastomer velocity term), ``tolerance`` (relative, fixed point),
+    the tangential elastomer velocity term), ``tolerance`` (fixed point: RMS over cells of
+    ``R dt / h`` and of ``dh / h``),
     ``max_iterations``, ``anderson_depth``, ``linear_tolerance``, ``disjoining`` (a
     :class:`filmflow.wetting.DisjoiningPressure`, or None for a fully wetting liquid).
     """
 
     def __init__(self, grid, young, poisson, sphere_radius, viscosity, force, topography=None,
-                 operator="free", rigid=False, surface_velocity=True, tolerance=1e-8,
+                 operator="free", rigid=False, surface_velocity=True, tolerance=1e-6,
                  max_iterations=60, anderson_depth=20, linear_tolerance=1e-10, disjoining=None):
         self.grid = grid
         self.young, self.poisson = young, poisson
@@ -105,8 +106,10 @@ class CoupledFilm:
             if operator == "free":
                 self._unit_traction = self.operator.traction(np.ones(grid.full_shape))
                 self._unit_load = self._unit_traction.sum() * grid.cell_area
-            # local stiffness s(k) = (E*/4)(k0 + k^2/k0) >= E*|k|/2, k0 = pi/(4 dx)
-            k0 = np.pi / (4 * grid.dx)
+            # local stiffness s(k) = (E*/4)(k0 + k^2/k0) >= E*|k|/2 (equal at k0). k0 = pi/(2 dx),
+            # half the grid's Nyquist wavenumber, measured best of pi/(8..1 dx): 21 iterations per
+            # step at 64 and 128 cells, 32 at 256 (pi/(4 dx): 27, 45, > 120)
+            k0 = np.pi / (2 * grid.dx)
             self.stiffness_a = self.contact_modulus * k0 / 4
             self.stiffness_b = self.contact_modulus / (4 * k0)
         self._q_guess = None
