@@ -27,7 +27,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 import scipy.spatial
 
-from .operators import BondedLayer, contact_modulus
+from .operators import BondedLayer
 
 
 # ---------------------------------------------------------------------------------------------

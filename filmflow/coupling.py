@@ -24,7 +24,6 @@ mixing. At convergence the increment vanishes and the exact discrete equations h
 The rigid limit (``rigid = True``) has no elastomer: ``h = D + g0`` and only D evolves.
 """
 
-import time as _time
 
 import numpy as np
 import fipy
