@@ -473,30 +473,23 @@ def fem_check(period=17e-6, thickness=None, pressure=1e5, radius=3.5e-6, young=1
     spectral bonded layer of the same ``thickness`` H (m, default H = d_p).
 
     The spectral side is :func:`elastic.solve_unitcell` (``height=inf``, ``contact="hard"``,
-    ``thickness=H``, ``cells``) when the package has it, else :func:`spectral_flat_punch_cell`;
-    ``spectral_solver`` names the one used. ``mesh_size`` (m, default d/12) is the coarse FEM
+    ``thickness=H``, ``cells``; :func:`spectral_flat_punch_cell` is an independent check of it
+    in the tests). ``mesh_size`` (m, default d/12) is the coarse FEM
     element size (see :func:`cell_mesh`).
 
     Returns a dict: ``spectral`` and ``fem`` (each ``delta``, ``protrusion_alpha``,
     ``protrusion_beta`` in m), ``rel_error`` (fem/spectral - 1 for each), ``spectral_solver``,
     ``cells``, ``mesh_size``, ``dofs``, ``wall_time`` (s, FEM), ``spectral_wall_time`` (s).
     """
-    import elastic
+    from .unitcell import solve_unitcell  # here: unitcell imports nothing of fem, fem stays optional
 
     keys = ("delta", "protrusion_alpha", "protrusion_beta")
     thickness = period if thickness is None else float(thickness)
     h = period / 12 if mesh_size is None else float(mesh_size)
     start = time.perf_counter()
-    if hasattr(elastic, "solve_unitcell"):
-        res = elastic.solve_unitcell(period=period, radius=radius, height=math.inf, young=young,
-                                     poisson=poisson, pressure=pressure, contact="hard",
-                                     thickness=thickness, cells=cells)
-        spectral = {k: float(getattr(res, k)) for k in keys}
-        name = "elastic.solve_unitcell"
-    else:
-        res = spectral_flat_punch_cell(period, radius, thickness, young, poisson, pressure, cells)
-        spectral = {k: res[k] for k in keys}
-        name = "elastic.fem.spectral_flat_punch_cell"
+    res = solve_unitcell(period=period, radius=radius, height=math.inf, young=young, poisson=poisson,
+                         pressure=pressure, contact="hard", thickness=thickness, cells=cells)
+    spectral = {k: float(getattr(res, k)) for k in keys}
     spectral_time = time.perf_counter() - start
     f = fem_flat_punch_cell(period, radius, thickness, young, poisson, pressure, mesh_size=h,
                             formulation=formulation, solver=solver)
@@ -504,7 +497,7 @@ def fem_check(period=17e-6, thickness=None, pressure=1e5, radius=3.5e-6, young=1
         "spectral": spectral,
         "fem": {k: f[k] for k in keys},
         "rel_error": {k: f[k] / spectral[k] - 1.0 for k in keys},
-        "spectral_solver": name,
+        "spectral_solver": "elastic.solve_unitcell",
         "cells": int(cells),
         "thickness": float(thickness),
         "mesh_size": h,

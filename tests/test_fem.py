@@ -5,9 +5,7 @@ import math
 import numpy as np
 import pytest
 
-pytest.importorskip("skfem")
-
-from elastic import contact_modulus, fem, reference  # noqa: E402
+from elastic import contact_modulus, fem, reference
 
 D, H, E = 17e-6, 17e-6, 1.365e6
 
@@ -54,8 +52,6 @@ def test_cell_mesh_fills_the_prism_and_has_the_points():
 def test_spectral_reference_agrees_with_solve_unitcell():
     import elastic
 
-    if not hasattr(elastic, "solve_unitcell"):
-        pytest.skip("elastic.solve_unitcell not available")
     ours = fem.spectral_flat_punch_cell(thickness=H, cells=128)
     theirs = elastic.solve_unitcell(period=D, radius=3.5e-6, height=math.inf, young=E, poisson=0.499,
                                     pressure=1e5, contact="hard", thickness=H, cells=128)
@@ -98,7 +94,7 @@ def test_fem_check_reports_both_solvers():
     for side in ("spectral", "fem"):
         assert set(out[side]) == {"delta", "protrusion_alpha", "protrusion_beta"}
     assert out["dofs"] > 1000 and out["wall_time"] > 0
-    assert out["spectral_solver"] in ("elastic.solve_unitcell", "elastic.fem.spectral_flat_punch_cell")
+    assert out["spectral_solver"] == "elastic.solve_unitcell"
     for key, err in out["rel_error"].items():
         assert err == pytest.approx(out["fem"][key] / out["spectral"][key] - 1)
         assert abs(err) < 0.03
