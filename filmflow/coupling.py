@@ -220,14 +220,14 @@ class CoupledFilm:
         film of uniform thickness ``film_thickness`` (m) above the substrate's top level."""
         from elastic import reference as ref
 
+        if self.rigid:
+            raise ValueError("time.start = 'hertz' needs a deformable elastomer (elastomer.rigid = false)")
         R, Es = self.sphere_radius, self.contact_modulus
         a = ref.hertz_contact_radius(self.force, R, Es)
         p0 = ref.hertz_peak_pressure(a, R, Es)
         r = np.hypot(self.grid.X, self.grid.Y)
         gap = r**2 / (2 * R) - a**2 / R + ref.hertz_displacement(r, p0, a, Es)
         h = film_thickness + float(self.topography.max()) + np.maximum(gap, 0.0) - self.topography
-        if self.rigid:
-            raise ValueError("time.start = 'hertz' needs a deformable elastomer (elastomer.rigid = false)")
         return self.state_from_thickness(h, 0.0)
 
     # ---------------------------------------------------------------- the step
