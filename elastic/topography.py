@@ -91,3 +91,33 @@ def periodic_cell(x, y, period, radius, height, edge_width):
         for j in (-1, 0, 1):
             z += pillar_profile(np.hypot(u + i * period, v + j * period), radius, height, edge_width)
     return z
+
+
+def jittered_square_array(period, rows, radius, height, jitter_position=0.0, jitter_radius=0.0,
+                          jitter_height=0.0, seed=0):
+    """An imperfect square array: ``(centres (N, 2), radii (N,), heights (N,))`` in m.
+
+    Each pillar of :func:`square_array_centres` is moved by ``U(-j_pos, j_pos)`` in x and in y,
+    its radius and height drawn from ``r_p + U(-j_r, j_r)`` and ``h_p + U(-j_h, j_h)``
+    (uniform, so the bounds are hard: neighbours cannot overlap when
+    ``r_p + j_r + j_pos < period/2``, checked here with the edge excluded); ``seed`` makes
+    the array reproducible. All jitters 0 give the perfect array.
+    """
+    period, radius, height, _ = check_pillars(period, radius, height, 0.0)
+    jitters = dict(jitter_position=jitter_position, jitter_radius=jitter_radius, jitter_height=jitter_height)
+    for name, value in jitters.items():
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} must be finite and >= 0 m, got {value!r}")
+    if jitter_radius >= radius or jitter_height >= height:
+        raise ValueError(f"jitter_radius ({jitter_radius!r} m) and jitter_height ({jitter_height!r} m) must be "
+                         f"smaller than the radius ({radius!r} m) and the height ({height!r} m)")
+    if radius + jitter_radius + jitter_position >= period / 2:
+        raise ValueError(f"jittered pillars may overlap: radius + jitter_radius + jitter_position = "
+                         f"{radius + jitter_radius + jitter_position!r} m must be < period/2 = {period / 2!r} m")
+    centres = square_array_centres(period, rows)
+    rng = np.random.default_rng(seed)
+    n = len(centres)
+    centres = centres + rng.uniform(-1, 1, (n, 2)) * jitter_position
+    radii = radius + rng.uniform(-1, 1, n) * jitter_radius
+    heights = height + rng.uniform(-1, 1, n) * jitter_height
+    return centres, radii, heights

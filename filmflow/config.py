@@ -13,8 +13,7 @@ unknown sections and keys are errors too (with the near miss suggested), so a ty
 silently falls back to a default. Cross checks between sections (pillar resolution, contact
 spot inside the domain, array inside the domain) run on the whole ``Config`` before any work.
 
-The sections ``wetting`` and ``defect`` are reserved for the dewetting issue: their keys are
-validated and written, but nothing in the current numerics reads them.
+``Config.warnings()`` lists what is valid but unwise (a contact-line zone the grid cannot resolve).
 """
 
 import dataclasses
@@ -31,6 +30,10 @@ CELLS_PER_EDGE = 4
 # The domain half width must exceed this multiple of the Hertz contact radius: the outer
 # boundary (p = 0) has to lie where the film is thick.
 DOMAIN_OVER_CONTACT = 1.5
+# The precursor (dry) film must be thin against the pillar height.
+PRECURSOR_OVER_PILLAR = 0.2
+# Cells wanted across the contact-line zone E* h*^2 / W where Pi acts (MODEL.md section 5).
+CELLS_PER_PROCESS_ZONE = 2.0
 
 
 def _param(default, unit, doc, *, low=None, high=None, low_open=True, high_open=False,
@@ -148,17 +151,38 @@ class SubstrateConfig(_Section):
     edge_width: float = _param(2.5e-6, "m", "width s_p of the smoothed pillar edge", low=0)
     rows: int = _param(10, "", "pillar rows (= columns), even so that the origin is a unit-cell centre",
                        low=2, low_open=False, even=True)
+    jitter_position: float = _param(0.0, "m", "imperfect array: pillar centres moved by up to +-this in x and y "
+                                    "(uniform, seeded)", low=0, low_open=False)
+    jitter_radius: float = _param(0.0, "m", "imperfect array: pillar radii r_p +- up to this (uniform)", low=0,
+                                  low_open=False)
+    jitter_height: float = _param(0.0, "m", "imperfect array: pillar heights h_p +- up to this (uniform)", low=0,
+                                  low_open=False)
+    seed: int = _param(0, "", "seed of the random jitter (pillars and contact-angle field)", low=0,
+                       low_open=False)
 
     @property
     def flat(self):
         return math.isinf(self.period)
 
+    @property
+    def jittered(self):
+        return not self.flat and (self.jitter_position > 0 or self.jitter_radius > 0 or self.jitter_height > 0)
+
     def _check(self):
-        if not self.flat and self.pillar_radius + self.edge_width / 2 > self.period / 2:
+        if self.flat:
+            return
+        widest = self.pillar_radius + self.jitter_radius + self.edge_width / 2
+        if widest + self.jitter_position > self.period / 2:
             raise ValueError(
-                f"substrate: pillars overlap: pillar_radius + edge_width/2 = "
-                f"{self.pillar_radius + self.edge_width / 2:g} m exceeds period/2 = {self.period / 2:g} m; "
-                f"use a larger period or smaller pillars")
+                f"substrate: pillars overlap: pillar_radius + jitter_radius + edge_width/2 + jitter_position = "
+                f"{widest + self.jitter_position:g} m exceeds period/2 = {self.period / 2:g} m; "
+                f"use a larger period, smaller pillars or less jitter")
+        if self.jitter_radius >= self.pillar_radius:
+            raise ValueError(f"substrate.jitter_radius = {self.jitter_radius:g} m must be < pillar_radius = "
+                             f"{self.pillar_radius:g} m")
+        if self.jitter_height >= self.pillar_height:
+            raise ValueError(f"substrate.jitter_height = {self.jitter_height:g} m must be < pillar_height = "
+                             f"{self.pillar_height:g} m")
 
 
 @dataclass(frozen=True)
@@ -233,17 +257,22 @@ class SolverConfig(_Section):
 @dataclass(frozen=True)
 class WettingConfig(_Section):
     """``[wetting]``: disjoining pressure ``Pi(h) = B [(h*/h)^n - (h*/h)^m]``,
-    ``B = (n-1)(m-1) W / ((n-m) h*)`` (:mod:`filmflow.wetting`). Dewetting runs with it are not
-    validated yet."""
+    ``B = (n-1)(m-1) W / ((n-m) h*)`` (:mod:`filmflow.wetting`); ``enabled = false`` is a fully
+    wetting liquid. Choose h* and the grid together: the zone where Pi acts at a contact line,
+    E* h*^2 / W, needs about two cells (a warning says when it does not)."""
 
     name = "wetting"
-    enabled: bool = _param(False, "", "partial wetting by a disjoining pressure (dewetting runs not validated yet)")
+    enabled: bool = _param(False, "", "partial wetting by a disjoining pressure")
     contact_angle: float = _param(30.0, "deg", "equilibrium contact angle theta", low=0, high=180, high_open=True)
     surface_tension: float = _param(0.022, "N/m", "liquid surface tension gamma_L", low=0)
     precursor: float = _param(20e-9, "m", "precursor (dry) film thickness h*", low=0)
     exponents: tuple = _param((3.0, 2.0), "", "exponents [n, m] of Pi, n > m > 1")
     adhesion_energy: float = _param(0.0, "J/m^2", "spreading energy W; 0 = gamma_L (1 - cos theta)", low=0,
                                     low_open=False)
+    contact_angle_jitter: float = _param(0.0, "deg", "heterogeneous substrate: standard deviation of a smooth "
+                                         "random contact-angle field (seeded by substrate.seed)", low=0,
+                                         low_open=False, high=90)
+    contact_angle_correlation: float = _param(10e-6, "m", "correlation length of the contact-angle field", low=0)
 
     @property
     def spreading_energy(self):
@@ -261,14 +290,24 @@ class WettingConfig(_Section):
 
 @dataclass(frozen=True)
 class DefectConfig(_Section):
-    """``[defect]`` (reserved, not used yet): a chemical defect at the origin, a disc with a
-    larger contact angle that seeds nucleation."""
+    """``[defect]``: a chemical defect, a disc (at the origin by default) with a larger contact
+    angle, hence a larger W, that seeds nucleation; its edge is smoothed like the pillars'."""
 
     name = "defect"
-    enabled: bool = _param(False, "", "a nucleation defect at the origin (not implemented yet)")
+    enabled: bool = _param(False, "", "a nucleation defect (needs wetting.enabled)")
     radius: float = _param(6e-6, "m", "defect radius", low=0)
     contact_angle: float = _param(60.0, "deg", "contact angle on the defect", low=0, high=180, high_open=True)
+    adhesion_energy: float = _param(0.0, "J/m^2", "spreading energy on the defect; 0 = gamma_L (1 - cos theta_d)",
+                                    low=0, low_open=False)
     edge_width: float = _param(2e-6, "m", "width of the smoothed defect edge", low=0)
+    x: float = _param(0.0, "m", "x of the defect centre", low=None)
+    y: float = _param(0.0, "m", "y of the defect centre", low=None)
+
+    def spreading_energy(self, surface_tension):
+        """``W_d`` (J/m^2) on the defect."""
+        if self.adhesion_energy > 0:
+            return self.adhesion_energy
+        return surface_tension * (1.0 - math.cos(math.radians(self.contact_angle)))
 
 
 SECTIONS = {cls.name: cls for cls in (ElastomerConfig, LiquidConfig, SubstrateConfig, LoadConfig, DomainConfig,
@@ -340,9 +379,46 @@ class Config:
                     f"{DOMAIN_OVER_CONTACT} x the Hertz contact radius a = {a:g} m (load.force = {self.load.force:g} N, "
                     f"elastomer.radius = {self.elastomer.radius:g} m); use half_width > "
                     f"{DOMAIN_OVER_CONTACT * a:.3g} m or a smaller force")
-        if self.wetting.enabled and self.time.initial_gap <= self.wetting.precursor:
+        wet, defect = self.wetting, self.defect
+        if wet.enabled and self.time.initial_gap <= wet.precursor:
             raise ValueError(f"time.initial_gap = {self.time.initial_gap:g} m must exceed wetting.precursor = "
-                             f"{self.wetting.precursor:g} m")
+                             f"{wet.precursor:g} m (the precursor is the dry film; start wetter)")
+        if wet.enabled and not s.flat and wet.precursor > PRECURSOR_OVER_PILLAR * s.pillar_height:
+            raise ValueError(f"wetting.precursor = {wet.precursor:g} m is comparable with substrate.pillar_height = "
+                             f"{s.pillar_height:g} m; need h* <= {PRECURSOR_OVER_PILLAR:g} h_p = "
+                             f"{PRECURSOR_OVER_PILLAR * s.pillar_height:g} m, or the 'dry' film fills the valleys")
+        heterogeneous = [name for name, on in (("substrate jitter", s.jittered),
+                                               ("wetting.contact_angle_jitter", wet.enabled and
+                                                wet.contact_angle_jitter > 0),
+                                               ("a defect off the origin", defect.enabled and
+                                                (defect.x != 0 or defect.y != 0)))
+                         if on]
+        if heterogeneous and d.symmetry != "none":
+            raise ValueError(f"domain.symmetry = {d.symmetry!r} assumes mirror symmetry, which "
+                             f"{' and '.join(heterogeneous)} break; use domain.symmetry = \"none\"")
+        if defect.enabled:
+            if not wet.enabled:
+                raise ValueError("defect.enabled = true needs wetting.enabled = true (the defect is a change of W)")
+            reach = max(abs(defect.x), abs(defect.y)) + defect.radius + defect.edge_width / 2
+            if reach >= d.half_width:
+                raise ValueError(f"the defect lies outside the domain: max(|defect.x|, |defect.y|) + radius + "
+                                 f"edge_width/2 = {reach:g} m must be < domain.half_width = {d.half_width:g} m")
+
+    def warnings(self):
+        """Valid but unwise settings, as messages (empty when there is nothing to say)."""
+        out = []
+        wet = self.wetting
+        if wet.enabled:
+            energy = wet.spreading_energy
+            if self.defect.enabled:
+                energy = max(energy, self.defect.spreading_energy(wet.surface_tension))
+            zone = self.elastomer.contact_modulus * wet.precursor**2 / energy
+            if zone < CELLS_PER_PROCESS_ZONE * self.domain.dx:
+                out.append(
+                    f"the contact-line zone E* h*^2 / W = {zone:.3g} m spans {zone / self.domain.dx:.2f} cells "
+                    f"(dx = {self.domain.dx:.3g} m; want >= {CELLS_PER_PROCESS_ZONE}): the grid will pin the "
+                    f"contact line; refine the grid or raise wetting.precursor (zone ~ h*^2)")
+        return out
 
     # -- dictionaries and TOML ------------------------------------------------------------------
 

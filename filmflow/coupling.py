@@ -25,6 +25,8 @@ The rigid limit (``rigid = True``) has no elastomer: ``h = D + g0`` and only D e
 """
 
 
+import warnings
+
 import numpy as np
 import fipy
 from threadpoolctl import threadpool_limits
@@ -36,7 +38,11 @@ from elastic import topography as topo
 from .amg import ReusedAMGPreconditioner
 from .grid import FilmGrid
 from .state import FilmState, StepResult
-from .wetting import DisjoiningPressure
+from .wetting import DisjoiningPressure, adhesion_from_config
+
+
+class ResolutionWarning(UserWarning):
+    """A configuration the grid resolves poorly (see :meth:`filmflow.config.Config.warnings`)."""
 
 
 def mobility(h, viscosity):
@@ -350,12 +356,17 @@ def build_model(config):
     grid = FilmGrid(dom.half_width, dom.cells, dom.symmetry)
     z = None
     if np.isfinite(sub.period):
-        centres = topo.square_array_centres(sub.period, sub.rows)
-        z = topo.pillar_array(grid.x, grid.y, centres, sub.pillar_radius, sub.pillar_height, sub.edge_width)
-    if config.defect.enabled:
-        raise ValueError("defect.enabled = true: the chemical defect is not implemented yet; "
-                         "set defect.enabled = false")
-    disjoining = DisjoiningPressure.from_config(config.wetting) if config.wetting.enabled else None
+        centres, radii, heights = topo.jittered_square_array(
+            sub.period, sub.rows, sub.pillar_radius, sub.pillar_height, sub.jitter_position,
+            sub.jitter_radius, sub.jitter_height, sub.seed)
+        z = topo.pillar_array(grid.x, grid.y, centres, radii, heights, sub.edge_width)
+    for message in config.warnings():
+        warnings.warn(message, ResolutionWarning, stacklevel=2)
+    disjoining = None
+    if config.wetting.enabled:
+        n, m = config.wetting.exponents
+        energy = adhesion_from_config(grid.X, grid.Y, config.wetting, config.defect, sub.seed)
+        disjoining = DisjoiningPressure(energy, config.wetting.precursor, float(n), float(m))
     if disjoining is not None and e.rigid:
         raise ValueError("wetting.enabled = true needs a deformable elastomer (elastomer.rigid = false)")
     model = CoupledFilm(grid, e.young, e.poisson, e.radius, liq.viscosity, config.load.force, topography=z,

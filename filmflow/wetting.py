@@ -22,17 +22,26 @@ def spreading_energy(contact_angle, surface_tension):
     return _checks.positive("surface_tension", surface_tension) * (1 - math.cos(math.radians(contact_angle)))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class DisjoiningPressure:
-    """``Pi(h)`` (Pa) for spreading energy ``W`` (J/m^2), precursor ``h*`` (m), exponents n > m > 1."""
+    """``Pi(h)`` (Pa) for spreading energy ``W`` (J/m^2), precursor ``h*`` (m), exponents n > m > 1.
 
-    adhesion_energy: float
+    ``adhesion_energy`` is a number or a field on the film grid (a heterogeneous substrate: a
+    chemical defect, a contact-angle field); every method is then elementwise.
+    """
+
+    adhesion_energy: object
     precursor: float
     n: float = 3.0
     m: float = 2.0
 
     def __post_init__(self):
-        _checks.positive("adhesion_energy", self.adhesion_energy)
+        w = np.asarray(self.adhesion_energy, dtype=float)
+        if w.size == 0 or not np.all(np.isfinite(w) & (w > 0)):
+            bad = w[~(np.isfinite(w) & (w > 0))] if w.size else w
+            raise ValueError(f"adhesion_energy must be finite and > 0 J/m^2 everywhere, got "
+                             f"{bad.ravel()[:1].tolist() if bad.size else 'an empty field'}")
+        object.__setattr__(self, "adhesion_energy", float(w) if w.ndim == 0 else w)
         _checks.positive("precursor", self.precursor)
         if not self.n > self.m > 1:
             raise ValueError(f"exponents (n, m) = ({self.n!r}, {self.m!r}) not allowed: need n > m > 1")
@@ -42,6 +51,11 @@ class DisjoiningPressure:
         """From a ``[wetting]`` section (:class:`filmflow.config.WettingConfig`)."""
         n, m = wetting.exponents
         return cls(wetting.spreading_energy, wetting.precursor, float(n), float(m))
+
+    def process_zone(self, contact_modulus):
+        """Length (m) of the zone where Pi acts at a contact line, ``E* h*^2 / W`` (MODEL.md
+        section 5; the smallest over a W field): the grid must put a couple of cells across it."""
+        return contact_modulus * self.precursor**2 / float(np.max(self.adhesion_energy))
 
     @property
     def amplitude(self):
@@ -73,3 +87,51 @@ class DisjoiningPressure:
         k = np.asarray(k, dtype=float)
         mobility = thickness**3 / (12 * viscosity)
         return -mobility * k**2 * (contact_modulus * k / 2 - self.derivative(thickness))
+
+
+def defect_field(X, Y, background, defect_energy, radius, edge_width, centre=(0.0, 0.0)):
+    """Spreading energy W(x, y) (J/m^2) with a chemical defect: a disc of ``radius`` (m) about
+    ``centre`` where W is ``defect_energy``, joined to ``background`` (number or field) by the
+    C2 smoothed Heaviside of the pillars over ``edge_width`` (m):
+    ``W = W_0 + (W_d - W_0) f_hs(2 (radius - |r - r_d|) / edge_width)``."""
+    from elastic.topography import smoothed_heaviside
+
+    r = np.hypot(X - centre[0], Y - centre[1])
+    weight = smoothed_heaviside(2.0 * (radius - r) / edge_width) if edge_width > 0 else (r < radius) * 1.0
+    return background + (defect_energy - background) * weight
+
+
+def contact_angle_field(X, Y, mean, jitter, correlation, seed=0):
+    """A smooth random contact-angle field (deg) on the grid ``X, Y`` (m): ``mean`` plus a
+    Gaussian random field of standard deviation ``jitter`` (deg) and Gaussian correlation
+    ``exp(-|dr|^2 / correlation^2)`` (m), seeded; made by filtering white noise with FFT
+    (periodic over the grid), clipped into [1, 179] deg."""
+    if jitter == 0:
+        return np.full(np.shape(X), float(mean))
+    dx = X[1, 0] - X[0, 0]
+    noise = np.random.default_rng(seed).standard_normal(np.shape(X))
+    kx = 2 * np.pi * np.fft.fftfreq(X.shape[0], dx)
+    ky = 2 * np.pi * np.fft.fftfreq(X.shape[1], dx)
+    k2 = kx[:, None] ** 2 + ky[None, :] ** 2
+    # amplitude filter exp(-k^2 l^2 / 8): its square is the spectrum of exp(-r^2 / l^2)
+    field = np.fft.ifft2(np.fft.fft2(noise) * np.exp(-k2 * correlation**2 / 8)).real
+    field *= jitter / field.std()
+    return np.clip(mean + field, 1.0, 179.0)
+
+
+def adhesion_from_config(X, Y, wetting, defect, seed=0):
+    """Spreading energy (J/m^2, number or field on ``X, Y``) of a ``[wetting]`` and ``[defect]``
+    pair of config sections: ``gamma_L (1 - cos theta)`` of the contact-angle field (or
+    ``wetting.adhesion_energy``), then the defect if enabled."""
+    if wetting.contact_angle_jitter > 0:
+        theta = contact_angle_field(X, Y, wetting.contact_angle, wetting.contact_angle_jitter,
+                                    wetting.contact_angle_correlation, seed)
+        energy = wetting.surface_tension * (1 - np.cos(np.radians(theta)))
+        if wetting.adhesion_energy > 0:
+            energy *= wetting.adhesion_energy / wetting.spreading_energy
+    else:
+        energy = wetting.spreading_energy
+    if defect.enabled:
+        energy = defect_field(X, Y, energy, defect.spreading_energy(wetting.surface_tension), defect.radius,
+                              defect.edge_width, (defect.x, defect.y))
+    return energy

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from filmflow.wetting import DisjoiningPressure, spreading_energy
+from filmflow.wetting import DisjoiningPressure, contact_angle_field, spreading_energy
 
 
 @pytest.mark.parametrize("n, m", [(3, 2), (9, 3), (4.5, 1.5)])
@@ -72,9 +72,97 @@ def test_config_wires_the_disjoining_pressure_into_the_model():
     cfg = Config.from_dict({"wetting": {"enabled": True, "precursor": 20e-9},
                             "domain": {"cells": 16, "symmetry": "quarter"}})
     model = build_model(cfg)
-    assert model.disjoining == DisjoiningPressure.from_config(cfg.wetting)
+    assert model.disjoining.adhesion_energy == pytest.approx(cfg.wetting.spreading_energy)
     state = model.initial_state()
     # the traction on the elastomer is the film pressure plus Pi
     assert np.allclose(state.q, state.p + model.disjoining.pressure(state.h))
-    with pytest.raises(ValueError, match="defect"):
-        build_model(cfg.updated({"defect": {"enabled": True}}))
+
+
+def test_defect_is_a_disc_of_larger_adhesion_with_a_smooth_edge():
+    from filmflow.config import Config
+    from filmflow.coupling import build_model
+
+    cfg = Config.from_dict({"wetting": {"enabled": True, "precursor": 20e-9},
+                            "defect": {"enabled": True, "radius": 20e-6, "edge_width": 10e-6,
+                                       "contact_angle": 60.0},
+                            "domain": {"cells": 64, "symmetry": "quarter"}})
+    model = build_model(cfg)
+    w = model.disjoining.adhesion_energy
+    r = np.hypot(model.grid.X, model.grid.Y)
+    w_d = 0.022 * (1 - math.cos(math.radians(60.0)))
+    assert np.allclose(w[r < 15e-6], w_d) and np.allclose(w[r > 25e-6], cfg.wetting.spreading_energy)
+    # the edge is monotone in r and half way at the nominal radius
+    order = np.argsort(r.ravel())
+    assert (np.diff(w.ravel()[order]) <= 1e-15).all()
+    half = np.interp(20e-6, r.ravel()[order], w.ravel()[order])
+    assert half == pytest.approx(0.5 * (w_d + cfg.wetting.spreading_energy), rel=0.02)
+
+
+def test_contact_angle_field_has_the_requested_statistics():
+    n, L, ell = 256, 400e-6, 8e-6
+    x = (np.arange(n) + 0.5 - n / 2) * L / n
+    X, Y = np.meshgrid(x, x, indexing="ij")
+    theta = contact_angle_field(X, Y, 30.0, 3.0, ell, seed=4)
+    assert theta.mean() == pytest.approx(30.0, abs=0.1) and theta.std() == pytest.approx(3.0, rel=1e-6)
+    # Gaussian correlation exp(-r^2 / l^2): e^-1 at one correlation length, averaged over the field
+    d = theta - theta.mean()
+    shift = int(round(ell / (L / n)))
+    corr = np.mean(d * np.roll(d, shift, axis=0)) / d.var()
+    assert corr == pytest.approx(math.exp(-1), abs=0.05)
+    same = contact_angle_field(X, Y, 30.0, 3.0, ell, seed=4)
+    assert np.array_equal(theta, same) and not np.array_equal(theta, contact_angle_field(X, Y, 30.0, 3.0, ell, 5))
+
+
+@pytest.mark.parametrize("changes, match", [
+    ({"wetting": {"enabled": True, "precursor": 0.3e-6}, "time": {"initial_gap": 1e-6}, "substrate": {"period": 25e-6, "rows": 4},
+      "domain": {"cells": 560}},
+     "comparable with substrate.pillar_height"),
+    ({"wetting": {"enabled": True, "precursor": 0.5e-6}}, "must exceed wetting.precursor"),
+    ({"wetting": {"enabled": True, "exponents": [2, 3]}}, "n > m > 1"),
+    ({"wetting": {"enabled": True, "contact_angle": 180.0}}, "wetting.contact_angle"),
+    ({"wetting": {"enabled": True, "contact_angle": 0.0}}, "wetting.contact_angle"),
+    ({"wetting": {"enabled": True}, "defect": {"enabled": True, "contact_angle": 200.0}}, "defect.contact_angle"),
+    ({"wetting": {"enabled": True}, "defect": {"enabled": True, "x": 1e-3}}, "defect lies outside the domain"),
+    ({"defect": {"enabled": True}}, "needs wetting.enabled"),
+    ({"wetting": {"enabled": True}, "defect": {"enabled": True, "x": 5e-6},
+      "domain": {"symmetry": "quarter"}}, "mirror symmetry"),
+    ({"substrate": {"period": 25e-6, "rows": 4, "jitter_position": 1e-6}, "domain": {"cells": 560,
+      "symmetry": "quarter"}}, "mirror symmetry"),
+    ({"substrate": {"period": 25e-6, "rows": 4, "jitter_radius": 8e-6}, "domain": {"cells": 560}}, "overlap"),
+    ({"substrate": {"period": 25e-6, "rows": 4, "jitter_height": 2e-6}, "domain": {"cells": 560}},
+     "jitter_height"),
+])
+def test_bad_wetting_input_is_refused_by_name(changes, match):
+    from filmflow.config import Config
+
+    with pytest.raises(ValueError, match=match):
+        Config.from_dict(changes)
+
+
+def test_unresolved_contact_line_zone_warns():
+    from filmflow.config import Config
+    from filmflow.coupling import ResolutionWarning, build_model
+
+    coarse = Config.from_dict({"wetting": {"enabled": True, "precursor": 20e-9},
+                               "domain": {"cells": 16, "symmetry": "quarter"}})
+    # E* h*^2 / W = 0.25 um against dx = 22 um
+    assert len(coarse.warnings()) == 1 and "E* h*^2 / W" in coarse.warnings()[0]
+    with pytest.warns(ResolutionWarning, match="contact-line zone"):
+        build_model(coarse)
+    fine = coarse.updated({"wetting": {"precursor": 0.2e-6}, "time": {"initial_gap": 0.5e-6},
+                           "domain": {"cells": 128}})
+    # 0.2 um: zone 25 um over 2.7 um cells
+    assert fine.warnings() == []
+
+
+def test_jittered_array_is_seeded_bounded_and_perfect_without_jitter():
+    from elastic import topography as topo
+
+    perfect = topo.square_array_centres(20e-6, 6)
+    c, r, h = topo.jittered_square_array(20e-6, 6, 3.5e-6, 1e-6, 2e-6, 0.5e-6, 0.2e-6, seed=3)
+    assert np.abs(c - perfect).max() <= 2e-6 and np.abs(c - perfect).max() > 1e-6
+    assert np.abs(r - 3.5e-6).max() <= 0.5e-6 and np.abs(h - 1e-6).max() <= 0.2e-6
+    c2, r2, h2 = topo.jittered_square_array(20e-6, 6, 3.5e-6, 1e-6, 2e-6, 0.5e-6, 0.2e-6, seed=3)
+    assert np.array_equal(c, c2) and np.array_equal(r, r2) and np.array_equal(h, h2)
+    c0, r0, h0 = topo.jittered_square_array(20e-6, 6, 3.5e-6, 1e-6)
+    assert np.array_equal(c0, perfect) and (r0 == 3.5e-6).all() and (h0 == 1e-6).all()
