@@ -166,3 +166,36 @@ def test_jittered_array_is_seeded_bounded_and_perfect_without_jitter():
     assert np.array_equal(c, c2) and np.array_equal(r, r2) and np.array_equal(h, h2)
     c0, r0, h0 = topo.jittered_square_array(20e-6, 6, 3.5e-6, 1e-6)
     assert np.array_equal(c0, perfect) and (r0 == 3.5e-6).all() and (h0 == 1e-6).all()
+
+
+@pytest.mark.parametrize("h0", [40e-9, 25e-9])
+def test_flat_film_mode_grows_at_the_linear_stability_rate(h0):
+    """A flat film under a flat elastomer (R = inf, periodic half-space, load = Pi(h0) x area so
+    that p_f = 0) with a small mode sin(kx) sin(ky), k = pi/L (zero on the open boundary):
+    thicker than the spinodal (30 nm here) it grows, thinner it decays, each step by the
+    backward-Euler factor 1 / (1 - sigma dt) of the linear rate sigma(|k|)."""
+    import elastic
+    from filmflow.coupling import CoupledFilm
+    from filmflow.grid import FilmGrid
+
+    eta, young, poisson = 0.2646, 1.365e6, 0.5
+    pi = DisjoiningPressure(2.95e-3, 20e-9)
+    half = 10e-6
+    grid = FilmGrid(half, 32, "none")
+    load = float(pi.pressure(h0)) * (2 * half) ** 2
+    model = CoupledFilm(grid, young, poisson, np.inf, eta, load, operator="periodic", disjoining=pi,
+                        tolerance=1e-9, max_iterations=100)
+    k = np.pi / half
+    mode = np.sin(k * grid.X) * np.sin(k * grid.Y)
+    state = model.state_from_thickness(h0 * (1 + 1e-4 * mode), 0.0)
+    sigma = float(pi.growth_rate(np.sqrt(2) * k, h0, eta, elastic.contact_modulus(young, poisson)))
+    assert (sigma > 0) == (h0 > pi.spinodal_thickness)
+    dt, steps = 0.05 / abs(sigma), 6
+    amplitude = np.sum((state.h - h0) * mode)
+    for _ in range(steps):
+        result = model.step(state, dt)
+        assert result.converged, result.message
+        state = result.state
+    factor = np.sum((state.h - h0) * mode) / amplitude
+    # the 0.1% left is the grid's second-order Laplacian, (k dx)^2 / 12 = 8e-4
+    assert factor == pytest.approx((1 - sigma * dt) ** -steps, rel=2e-3)
