@@ -4,6 +4,7 @@
     filmflow config --print-defaults | --check CONFIG.toml
     filmflow demo --out DIR [--quiet] [--overwrite] | --print-config
     filmflow figures DIR
+    filmflow compare CONFIG.toml --out DIR [--json] [--tolerances 1e-4,1e-6,1e-8]
 
 Bad input (configuration, output directory) is reported on stderr with exit code 2 before
 any work starts; a run that fails part-way exits with 1, keeps its files and says why.
@@ -76,6 +77,28 @@ def _figures(args):
     for path in write_figures(args.dir):
         print(f"wrote {path}")
     return 0
+
+
+def _compare(args):
+    """Both schemes on one configuration: DIR/compare.json and the two comparison plots."""
+    import json
+
+    config = load_config(args.config)
+    tolerances = [float(t) for t in args.tolerances.split(",")] if args.tolerances else None
+    from .compare import compare  # FiPy: only once the input is known good
+
+    report = compare(config, args.out, tolerances=tolerances, reference_tolerance=args.reference_tolerance)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    elif not report["steps"]:
+        print(f"no step to compare: {report['sequential_status']}; {report['monolithic_status']}")
+    else:
+        print(f"{report['steps']} steps: max |dh|/h = {report['max_rel_diff_h']:.2e}, "
+              f"load {report['max_rel_diff_load']:.2e}; iterations {report['iterations_sequential']} "
+              f"fixed-point / {report['iterations_monolithic']} Newton; wall {report['wall_sequential']:.1f} s / "
+              f"{report['wall_monolithic']:.1f} s; output in {args.out}")
+    failed = report["monolithic_status"] != "completed" or report["sequential_status"] != "completed"
+    return 1 if failed else 0
 
 
 def write_figures(out_dir, count=4):
@@ -184,6 +207,15 @@ def _parser():
     p = sub.add_parser("figures", help="draw the figures of a run directory")
     p.add_argument("dir", help="run directory")
     p.set_defaults(func=_figures)
+
+    p = sub.add_parser("compare", help="sequential fixed point against the monolithic Newton reference")
+    p.add_argument("config", help="TOML configuration")
+    p.add_argument("--out", required=True, help="output directory (compare.json and plots)")
+    p.add_argument("--json", action="store_true", help="print compare.json to stdout")
+    p.add_argument("--tolerances", help="comma-separated fixed-point tolerances to sweep, e.g. 1e-4,1e-6,1e-8")
+    p.add_argument("--reference-tolerance", type=float, default=None,
+                   help="Newton tolerance (default: the smallest of solver.tolerance and --tolerances)")
+    p.set_defaults(func=_compare)
 
     for p in runs:
         p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")

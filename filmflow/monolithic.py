@@ -125,8 +125,8 @@ class MonolithicFilm:
         r, net_div = self.model._residual(h, p, ctx["h_old"], ctx["u_old"], ctx["dt"], q)
         load = self._load_row(h, apex, q)
         res = float(np.sqrt(np.mean((r * ctx["dt"] / h) ** 2)))
-        return dict(h=h, apex=apex, q=q, p=p, w=w, dpi=dpi, r=r, net_div=net_div, load=load,
-                    residual=res, norm=float(np.hypot(res, load)))
+        return {"h": h, "apex": apex, "q": q, "p": p, "w": w, "dpi": dpi, "r": r, "net_div": net_div, "load": load,
+                    "residual": res, "norm": float(np.hypot(res, load))}
 
     def _jvp(self, it, ctx, dh, dD):
         """Exact ``J (dh, dD)``: (cell rows in m/s, load row)."""
@@ -173,9 +173,9 @@ class MonolithicFilm:
         b, d = self._jvp(it, ctx, np.zeros_like(h), 1.0)
         z2 = self._local_solve(it, ctx, b)
         if m.operator_name == "free":
-            ct = lambda v: g.integral(self._k1 * v) / m.force  # noqa: E731
+            ct = lambda v: g.integral(self._k1 * v) / m.force
         else:
-            ct = lambda v: -float(g.unfold(v).mean()) / self._length  # noqa: E731
+            ct = lambda v: -float(g.unfold(v).mean()) / self._length
         schur = d - ct(z2)
 
         def precondition(w):
@@ -213,8 +213,8 @@ class MonolithicFilm:
     def _newton_step(self, state, dt):
         m, g = self.model, self.model.grid
         t0 = _time.perf_counter()
-        ctx = dict(h_old=state.h, dt=dt, jvps=0, krylov=0, precon_iterations=0, precon_solves=0,
-                   u_old=m.tangential_displacement(state.q) if m.surface_velocity else None)
+        ctx = {"h_old": state.h, "dt": dt, "jvps": 0, "krylov": 0, "precon_iterations": 0, "precon_solves": 0,
+                   "u_old": m.tangential_displacement(state.q) if m.surface_velocity else None}
         self._length = float(np.sqrt(np.mean(state.h**2)))
         self._q_guess = None
         it = self._evaluate(state.h.copy(), float(state.apex), ctx)
@@ -222,10 +222,10 @@ class MonolithicFilm:
         previous_norm, eta = None, 1e-2
 
         def stats(converged, message=""):
-            self.last_stats = dict(history=history, load_history=loads, forcing=etas, line_search=steps,
-                                   krylov=ctx["krylov"], jvps=ctx["jvps"], precon_solves=ctx["precon_solves"],
-                                   precon_iterations=ctx["precon_iterations"], converged=converged,
-                                   message=message, wall=_time.perf_counter() - t0)
+            self.last_stats = {"history": history, "load_history": loads, "forcing": etas, "line_search": steps,
+                                   "krylov": ctx["krylov"], "jvps": ctx["jvps"], "precon_solves": ctx["precon_solves"],
+                                   "precon_iterations": ctx["precon_iterations"], "converged": converged,
+                                   "message": message, "wall": _time.perf_counter() - t0}
 
         def fail(message, last):
             stats(False, message)
@@ -293,7 +293,7 @@ class MonolithicFilm:
                 rate = m.force / Phi
                 new = m._rigid_state(d, rate, d + m.g0, state.time + dt, phi)
                 outflow = -(m.grid.integral(new.h) - m.grid.integral(state.h))
-                self.last_stats = dict(history=history, krylov=0, wall=_time.perf_counter() - t0, converged=True)
+                self.last_stats = {"history": history, "krylov": 0, "wall": _time.perf_counter() - t0, "converged": True}
                 return StepResult(new, dt, True, k, history[-1], outflow=outflow, history=history)
             if k == self.max_iterations:
                 break
@@ -302,10 +302,10 @@ class MonolithicFilm:
             dfdd = 1.0 + dt * m.force * (Phi_e - Phi) / (eps * Phi**2)
             d = d - f / dfdd
             if not d + m.g0.min() > 0:
-                self.last_stats = dict(history=history, krylov=0, wall=_time.perf_counter() - t0, converged=False)
+                self.last_stats = {"history": history, "krylov": 0, "wall": _time.perf_counter() - t0, "converged": False}
                 return StepResult(state, dt, False, k + 1, np.inf, history=history,
                                   message="the sphere reached the substrate (apex <= 0)")
-        self.last_stats = dict(history=history, krylov=0, wall=_time.perf_counter() - t0, converged=False)
+        self.last_stats = {"history": history, "krylov": 0, "wall": _time.perf_counter() - t0, "converged": False}
         return StepResult(state, dt, False, self.max_iterations, history[-1], history=history,
                           message=f"rigid-sphere Newton did not converge in {self.max_iterations} iterations")
 

@@ -1,0 +1,260 @@
+"""Sequential fixed point against the monolithic Newton reference on one configuration.
+
+The sequential scheme (:class:`filmflow.coupling.CoupledFilm`) runs first under
+:func:`filmflow.driver.run` with its adaptive step; the accepted step sizes are then replayed
+by :class:`filmflow.monolithic.MonolithicFilm` from the same initial state, so the two
+trajectories are compared step by step at equal times. ``DIR/compare.json`` holds (SI units)
+
+- ``max_rel_diff_h``: ``max |h_seq - h_mono| / h_seq`` over all steps and cells;
+- ``max_rel_diff_load``: ``max |integral q_seq dA - integral q_mono dA| / F`` over all steps;
+- ``t_nuc_sequential``, ``t_nuc_monolithic``: first time (s) some base-plane cell has
+  ``h < 2 h*`` (null without wetting, or if it never happens);
+- ``steps``; ``iterations_sequential`` (fixed-point iterations), ``iterations_monolithic``
+  (Newton iterations), totals over the replayed steps; ``linear_iterations_*`` (Krylov:
+  the FiPy GMRES iterations of the sequential increment solves; the outer GMRES iterations of
+  Newton and, separately, the FiPy GMRES iterations inside its preconditioner);
+- ``wall_sequential``, ``wall_monolithic``: seconds spent in the accepted steps;
+- ``tolerance_sweep`` (with ``tolerances``): the sequential scheme at each fixed-point
+  tolerance replaying the same steps, against the same monolithic trajectory.
+
+Plots (matplotlib, Agg): ``compare_diff.png`` (differences against time) and
+``convergence.png`` (residual against iteration for the step the fixed point found hardest).
+"""
+
+import dataclasses
+import json
+import math
+import pathlib
+import time as _time
+
+import numpy as np
+
+from .diagnostics import dry_mask, dry_threshold
+
+
+class _Recorder:
+    """Wraps a model for :func:`filmflow.driver.run` and keeps every accepted step."""
+
+    def __init__(self, model, counter):
+        self.model, self.counter = model, counter
+        self.grid, self.topography, self.config = model.grid, model.topography, model.config
+        self.steps = []
+        self.rejected_wall = 0.0
+
+    def initial_state(self):
+        self.initial = self.model.initial_state()
+        return self.initial
+
+    def step(self, state, dt):
+        before = self.counter[0]
+        t0 = _time.perf_counter()
+        result = self.model.step(state, dt)
+        wall = _time.perf_counter() - t0
+        finite = all(np.isfinite(a).all() for a in (result.state.h, result.state.q))
+        if result.converged and finite:
+            self.steps.append({"dt": dt, "result": result, "wall": wall, "linear": self.counter[0] - before})
+        else:
+            self.rejected_wall += wall
+        return result
+
+
+def _count_linear(model):
+    """Count the FiPy GMRES iterations of ``model``'s increment solves (wraps the instance)."""
+    counter = [0]
+    if model.rigid:
+        return counter
+    solve = model._solve_increment
+
+    def counted(rhs):
+        dh = solve(rhs)
+        counter[0] += int(model.linear_solver.convergence.iterations)
+        return dh
+
+    model._solve_increment = counted
+    return counter
+
+
+def _with_tolerance(config, tolerance):
+    return dataclasses.replace(config, solver=dataclasses.replace(config.solver, tolerance=float(tolerance)))
+
+
+def nucleation_time(times, fields, topography, threshold):
+    """First time (s) at which a base-plane cell has ``h < threshold``; None if never or
+    ``threshold <= 0`` (no wetting)."""
+    if threshold <= 0:
+        return None
+    for t, h in zip(times, fields):
+        if dry_mask(h, topography, threshold).any():
+            return float(t)
+    return None
+
+
+def _replay(model, initial, dts, stats=None):
+    """Step ``model`` from ``initial`` through ``dts``; stops at the first failed step."""
+    out, state, failure = [], initial, None
+    for dt in dts:
+        t0 = _time.perf_counter()
+        result = model.step(state, dt)
+        wall = _time.perf_counter() - t0
+        if not result.converged:
+            failure = f"t = {state.time:.6g} s, dt = {dt:.3g} s: {result.message}"
+            break
+        entry = {"dt": dt, "result": result, "wall": wall}
+        if stats is not None:
+            entry["stats"] = dict(stats())
+        out.append(entry)
+        state = result.state
+    return out, failure
+
+
+def _differences(grid, force, a, b):
+    rel_h = [float(np.max(np.abs(x["result"].state.h - y["result"].state.h) / x["result"].state.h))
+             for x, y in zip(a, b)]
+    rel_load = [abs(grid.integral(x["result"].state.q) - grid.integral(y["result"].state.q)) / force
+                for x, y in zip(a, b)]
+    return rel_h, rel_load
+
+
+def compare(config, out=None, tolerances=None, reference_tolerance=None, monolithic_options=None):
+    """Run both schemes on ``config`` (see the module docstring); returns the compare.json
+    dictionary and, when ``out`` is given, writes it and the two plots there.
+
+    ``reference_tolerance``: the monolithic solver's tolerance (default: the smallest of
+    ``solver.tolerance`` and ``tolerances``). ``tolerances``: fixed-point tolerances for the
+    sweep. ``monolithic_options``: keyword arguments of :class:`MonolithicFilm`.
+    """
+    from .coupling import build_model
+    from .driver import RunError, run
+    from .monolithic import MonolithicFilm
+
+    tolerances = [float(t) for t in (tolerances or [])]
+    ref_tol = reference_tolerance or min([config.solver.tolerance] + tolerances)
+
+    # 1. the sequential scheme with its own step control
+    seq_model = build_model(config)
+    counter = _count_linear(seq_model)
+    recorder = _Recorder(seq_model, counter)
+    seq_message = "completed"
+    try:
+        summary = run(recorder)
+        rejected = summary.rejected
+    except RunError as err:
+        seq_message, rejected = f"sequential run failed: {err}", err.summary.rejected
+    seq = recorder.steps
+    dts = [s["dt"] for s in seq]
+
+    # 2. the monolithic reference over the same steps
+    mono = MonolithicFilm(build_model(config), tolerance=ref_tol, **(monolithic_options or {}))
+    mono_steps, mono_failure = _replay(mono, mono.initial_state(), dts, stats=lambda: mono.last_stats)
+    n = len(mono_steps)
+    grid, force = seq_model.grid, seq_model.force
+    rel_h, rel_load = _differences(grid, force, seq[:n], mono_steps)
+
+    threshold = dry_threshold(config)
+    t0 = recorder.initial.time
+
+    def t_nuc(steps):
+        return nucleation_time([t0] + [s["result"].state.time for s in steps],
+                               [recorder.initial.h] + [s["result"].state.h for s in steps],
+                               seq_model.topography, threshold)
+
+    mstats = [s.get("stats", {}) for s in mono_steps]
+    report = {
+        "max_rel_diff_h": max(rel_h) if rel_h else None,
+        "max_rel_diff_load": max(rel_load) if rel_load else None,
+        "t_nuc_sequential": t_nuc(seq[:n]),
+        "t_nuc_monolithic": t_nuc(mono_steps),
+        "steps": n,
+        "steps_sequential": len(seq),
+        "iterations_sequential": int(sum(s["result"].iterations for s in seq[:n])),
+        "iterations_monolithic": int(sum(s["result"].iterations for s in mono_steps)),
+        "linear_iterations_sequential": int(sum(s["linear"] for s in seq[:n])),
+        "linear_iterations_monolithic": int(sum(st.get("krylov", 0) for st in mstats)),
+        "preconditioner_iterations_monolithic": int(sum(st.get("precon_iterations", 0) for st in mstats)),
+        "wall_sequential": float(sum(s["wall"] for s in seq[:n])),
+        "wall_monolithic": float(sum(s["wall"] for s in mono_steps)),
+        "wall_sequential_rejected": float(recorder.rejected_wall),
+        "rejected_sequential": int(rejected),
+        "max_iterations_sequential": max((s["result"].iterations for s in seq[:n]), default=0),
+        "max_iterations_monolithic": max((s["result"].iterations for s in mono_steps), default=0),
+        "max_load_error_monolithic": max((abs(grid.integral(s["result"].state.q) / force - 1) for s in mono_steps),
+                                      default=None),
+        "tolerance_sequential": float(config.solver.tolerance),
+        "tolerance_monolithic": float(ref_tol),
+        "sequential_status": seq_message,
+        "monolithic_status": "completed" if mono_failure is None else f"monolithic step failed at {mono_failure}",
+        "case": {"rigid": config.elastomer.rigid, "operator": config.elastomer.operator, "cells": config.domain.cells,
+                  "symmetry": config.domain.symmetry, "wetting": config.wetting.enabled,
+                  "flat": math.isinf(config.substrate.period), "end": config.time.end},
+        "per_step": [{"time": s["result"].state.time, "dt": s["dt"], "fixed_point": int(s["result"].iterations),
+                       "newton": int(m["result"].iterations), "krylov": int(m.get("stats", {}).get("krylov", 0)),
+                       "rel_diff_h": dh, "rel_diff_load": dl,
+                       "newton_history": [float(x) for x in m["result"].history]}
+                  for s, m, dh, dl in zip(seq, mono_steps, rel_h, rel_load)],
+    }
+
+    # 3. the fixed-point tolerance sweep against the same reference trajectory
+    sweep = []
+    for tol in tolerances:
+        model = build_model(_with_tolerance(config, tol))
+        count = _count_linear(model)
+        steps, failure = _replay(model, model.initial_state(), dts[:n])
+        dh, dl = _differences(grid, force, steps, mono_steps)
+        sweep.append({"tolerance": tol, "steps": len(steps), "failure": failure,
+                          "max_rel_diff_h": max(dh) if dh else None, "max_rel_diff_load": max(dl) if dl else None,
+                          "iterations": int(sum(s["result"].iterations for s in steps)),
+                          "linear_iterations": int(count[0]), "wall": float(sum(s["wall"] for s in steps))})
+    report["tolerance_sweep"] = sweep
+
+    if out is not None:
+        out = pathlib.Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "compare.json").write_text(json.dumps(report, indent=2) + "\n")
+        write_plots(out, report, seq[:n], mono_steps)
+    return report
+
+
+def write_plots(out, report, seq, mono):
+    """``compare_diff.png`` and ``convergence.png`` in ``out``; returns their paths."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = pathlib.Path(out)
+    paths = [out / "compare_diff.png", out / "convergence.png"]
+    rows = report["per_step"]
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    if rows:
+        t = [r["time"] for r in rows]
+        tiny = 1e-17  # exact agreement (the rigid sphere) on a log axis
+        ax.semilogy(t, [max(r["rel_diff_h"], tiny) for r in rows], "o-", ms=3, label="max |dh| / h")
+        ax.semilogy(t, [max(r["rel_diff_load"], tiny) for r in rows], "s-", ms=3, label="|d load| / F")
+        if len(t) > 1 and t[0] > 0 and t[-1] / t[0] > 20:
+            ax.set_xscale("log")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("sequential - monolithic")
+    ax.set_title(f"fixed-point tol {report['tolerance_sequential']:.0e}, "
+                 f"Newton tol {report['tolerance_monolithic']:.0e}", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(paths[0], dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    if rows:
+        k = int(np.argmax([r["fixed_point"] for r in rows]))
+        hs, hm = seq[k]["result"].history, mono[k]["result"].history
+        # both start from the residual of the old state (iteration 0)
+        ax.semilogy(range(len(hs)), hs, "o-", ms=3,
+                    label=f"fixed point ({len(hs)} iterations, max(residual, change))")
+        ax.semilogy(range(len(hm)), hm, "s-", ms=4,
+                    label=f"Newton ({len(hm) - 1} iterations, {rows[k]['krylov']} GMRES)")
+        ax.axhline(report["tolerance_sequential"], color="0.5", ls=":", lw=1)
+        ax.set_title(f"hardest step: t = {rows[k]['time']:.3g} s, dt = {rows[k]['dt']:.2g} s", fontsize=9)
+    ax.set_xlabel("iteration")
+    ax.set_ylabel("RMS over cells of R dt / h")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(paths[1], dpi=120)
+    plt.close(fig)
+    return paths
