@@ -224,6 +224,8 @@ class TimeConfig(_Section):
     dt_initial: float = _param(1e-6, "s", "first time step", low=0)
     dt_min: float = _param(1e-12, "s", "smallest step before the run stops with an error", low=0)
     dt_max: float = _param(1.0, "s", "largest step", low=0)
+    stop_at_edge: bool = _param(False, "", "end the run when the dry spot reaches the contact-spot edge "
+                                "(wetting enabled)")
 
     def _check(self):
         if not self.dt_min <= self.dt_initial <= self.dt_max:
@@ -409,10 +411,8 @@ class Config:
         out = []
         wet = self.wetting
         if wet.enabled:
-            energy = wet.spreading_energy
-            if self.defect.enabled:
-                energy = max(energy, self.defect.spreading_energy(wet.surface_tension))
-            zone = self.elastomer.contact_modulus * wet.precursor**2 / energy
+            # the background W: the defect only seeds the spot, the contact line then runs on it
+            zone = self.elastomer.contact_modulus * wet.precursor**2 / wet.spreading_energy
             if zone < CELLS_PER_PROCESS_ZONE * self.domain.dx:
                 out.append(
                     f"the contact-line zone E* h*^2 / W = {zone:.3g} m spans {zone / self.domain.dx:.2f} cells "

@@ -6,9 +6,12 @@ Functions take the grid (``x``, ``y`` cell centres in m, ``cell_area`` m^2, ``we
 ``weight * cell_area * sum``.
 
 Dry region: cells on the base plane (not on a pillar top, where ``z_topo > 1%`` of the highest
-pillar) with ``h < threshold``. The threshold is ``2 h*`` (twice the precursor thickness) when
-wetting is enabled and 0 otherwise, so that without a disjoining pressure nothing is ever
-called dry (``A_dry = 0``, ``r_cl = 0``).
+pillar) with ``h < threshold``. The threshold is the spinodal thickness
+``h_s = h* (n/m)^(1/(n-m))`` (1.5 h* for n, m = 3, 2) when wetting is enabled: below it
+``dPi/dh < 0`` and the film is on the stable, dry branch (under load it sits near or below h*),
+while a wet film thicker than h_s is the other phase. A threshold of 2 h* counted a wet film
+that had merely drained to 90 nm (h* = 50 nm) as dry. Without wetting the threshold is 0, so
+that nothing is ever called dry (``A_dry = 0``, ``r_cl = 0``).
 """
 
 import math
@@ -28,14 +31,15 @@ UNITS = dict(time="s", dt="s", apex_position="m", load="N", h_center="m", h_min=
 CONTACT_EDGE_FRACTION = 0.01
 # Fraction of the pillar height above which a cell counts as a pillar top.
 PILLAR_TOP_FRACTION = 0.01
-# Dry threshold in units of the precursor thickness h* (wetting enabled).
-DRY_OVER_PRECURSOR = 2.0
 
 
 def dry_threshold(config):
-    """Film thickness (m) below which the base plane counts as dry: ``2 h*`` with wetting,
-    else 0 (no dry region without a disjoining pressure)."""
-    return DRY_OVER_PRECURSOR * config.wetting.precursor if config.wetting.enabled else 0.0
+    """Film thickness (m) below which the base plane counts as dry: the spinodal thickness
+    ``h* (n/m)^(1/(n-m))`` with wetting, else 0 (no dry region without a disjoining pressure)."""
+    if not config.wetting.enabled:
+        return 0.0
+    n, m = config.wetting.exponents
+    return config.wetting.precursor * (n / m) ** (1 / (n - m))
 
 
 def integral(grid, a):
@@ -179,3 +183,43 @@ def model_diagnostics(model, state, result=None, outflow_total=0.0):
     ``model.config``)."""
     return diagnostics_row(model.grid, model.topography, state, result, outflow_total,
                            dry_threshold(model.config))
+
+
+# Levels of r_cl_axis / h_p at which summary.json reports the anisotropy (paper Fig. 5).
+ANISOTROPY_LEVELS = (20, 40, 60, 80, 100)
+
+
+def nucleation_time(rows):
+    """Time (s) of the first row with a dry area, or None."""
+    return next((r["time"] for r in rows if r["A_dry"] > 0), None)
+
+
+def edge_time(rows):
+    """Time (s) of the first row where the dry spot reaches the edge of the contact spot
+    (``max(r_cl_axis, r_cl_diagonal) >= contact_radius``), or None."""
+    return next((r["time"] for r in rows
+                 if r["A_dry"] > 0 and max(r["r_cl_axis"], r["r_cl_diagonal"]) >= r["contact_radius"] > 0), None)
+
+
+def anisotropy(rows, pillar_height, levels=ANISOTROPY_LEVELS):
+    """``{str(level): r_cl_axis / r_cl_diagonal}`` when ``r_cl_axis`` first reaches
+    ``level * pillar_height`` (m), both radii interpolated linearly in time between the rows
+    that bracket the crossing; None for a level never reached (or before the spot reached the
+    diagonal). 1 is round, ``sqrt(2)`` a diamond with its corners on the axes."""
+    out = {}
+    for level in levels:
+        target, value = level * pillar_height, None
+        for prev, row in zip(rows, rows[1:]):
+            if prev["r_cl_axis"] < target <= row["r_cl_axis"]:
+                f = (target - prev["r_cl_axis"]) / (row["r_cl_axis"] - prev["r_cl_axis"])
+                diagonal = prev["r_cl_diagonal"] + f * (row["r_cl_diagonal"] - prev["r_cl_diagonal"])
+                value = target / diagonal if diagonal > 0 else None
+                break
+        out[str(level)] = value
+    return out
+
+
+def dewetting_summary(rows, pillar_height):
+    """``t_nuc``, ``t_edge`` (s or None) and ``anisotropy`` (see :func:`anisotropy`) of a run's
+    diagnostics rows: the dewetting part of summary.json."""
+    return dict(t_nuc=nucleation_time(rows), t_edge=edge_time(rows), anisotropy=anisotropy(rows, pillar_height))

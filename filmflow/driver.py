@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .diagnostics import model_diagnostics
+from .diagnostics import dewetting_summary, edge_time, model_diagnostics
 
 
 @dataclass(frozen=True)
@@ -55,12 +55,17 @@ class RunSummary:
     final_state: object = None
     rows: list = field(default_factory=list)
     snapshots: list = field(default_factory=list)
+    dewetting: dict = None
 
     def to_dict(self):
-        """The JSON-able part (no arrays)."""
-        d = {k: v for k, v in dataclasses.asdict(self).items() if k not in ("final_state", "rows", "snapshots")}
+        """The JSON-able part (no arrays); the dewetting keys (``t_nuc``, ``t_edge``,
+        ``anisotropy``) at the top level when wetting is enabled."""
+        d = {k: v for k, v in dataclasses.asdict(self).items()
+             if k not in ("final_state", "rows", "snapshots", "dewetting")}
         d["final_time"] = float(self.final_state.time) if self.final_state is not None else None
         d["snapshots"] = [str(p) for p in self.snapshots]
+        if self.dewetting is not None:
+            d.update(self.dewetting)
         return d
 
 
@@ -135,6 +140,8 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
     def finish(status, message):
         summary.status, summary.message = status, message
         summary.wall_time = _time.perf_counter() - t_wall
+        if cfg.wetting.enabled:
+            summary.dewetting = dewetting_summary(summary.rows, cfg.substrate.pillar_height)
         if summary.final_state is not None:
             bar.update(summary.final_state.time, summary.steps, 0.0, 0, force=True)
         bar.close()
@@ -202,6 +209,9 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
                 snapshot(state, summary.steps)
             bar.update(state.time, summary.steps, dt_try, result.iterations)
             dt = min(dt_try * control.grow, T.dt_max) if result.iterations <= max_good else dt_try
+            if T.stop_at_edge and cfg.wetting.enabled and edge_time(summary.rows[-1:]) is not None:
+                return finish("completed", f"the dry spot reached the contact edge at t = {state.time:.6g} s "
+                                           f"after {summary.steps} steps ({summary.rejected} rejected)")
     except KeyboardInterrupt:
         finish("interrupted", f"interrupted at t = {state.time:.6g} s after {summary.steps} steps")
         raise

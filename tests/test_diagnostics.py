@@ -112,10 +112,28 @@ def test_result_columns_and_dry_threshold_from_config():
     assert (row["dt"], row["fixed_point_iterations"], row["fixed_point_residual"], row["outflow_total"]) == \
         (1e-3, 7, 3e-9, 2e-15)
     assert dg.dry_threshold(Config()) == 0.0
-    assert dg.dry_threshold(Config.from_dict({"wetting": {"enabled": True}})) == pytest.approx(40e-9)
+    # the spinodal thickness 1.5 h* (h* = 20 nm, n, m = 3, 2)
+    assert dg.dry_threshold(Config.from_dict({"wetting": {"enabled": True}})) == pytest.approx(30e-9)
 
 
 def test_contact_radius_nan_when_pressure_fills_the_domain():
     g = grid(32, "none")
     assert math.isnan(dg.contact_radius(g, np.ones(g.shape)))
     assert dg.contact_radius(g, np.zeros(g.shape)) == 0.0
+
+
+def test_dewetting_summary_times_and_anisotropy_from_rows():
+    # a spot nucleating at t = 1 s, r_axis = 10 um/s (t - 1), r_diag = r_axis / 1.2, contact radius 70 um
+    rows = []
+    for t in np.arange(0, 8.51, 0.5):
+        r = max(0.0, 10e-6 * (t - 1))
+        rows.append(dict(time=float(t), A_dry=np.pi * r**2, r_cl_axis=r, r_cl_diagonal=r / 1.2,
+                         contact_radius=70e-6))
+    out = dg.dewetting_summary(rows, pillar_height=1e-6)
+    assert out["t_nuc"] == 1.5 and out["t_edge"] == 8.0
+    assert out["anisotropy"]["20"] == pytest.approx(1.2) and out["anisotropy"]["60"] == pytest.approx(1.2)
+    assert out["anisotropy"]["80"] is None and out["anisotropy"]["100"] is None
+    assert list(out["anisotropy"]) == ["20", "40", "60", "80", "100"]
+    none = dg.dewetting_summary([dict(time=0.0, A_dry=0.0, r_cl_axis=0.0, r_cl_diagonal=0.0, contact_radius=1e-5)],
+                                1e-6)
+    assert none["t_nuc"] is None and none["t_edge"] is None and set(none["anisotropy"].values()) == {None}
