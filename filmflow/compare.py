@@ -7,8 +7,9 @@ trajectories are compared step by step at equal times. ``DIR/compare.json`` hold
 
 - ``max_rel_diff_h``: ``max |h_seq - h_mono| / h_seq`` over all steps and cells;
 - ``max_rel_diff_load``: ``max |integral q_seq dA - integral q_mono dA| / F`` over all steps;
-- ``t_nuc_sequential``, ``t_nuc_monolithic``: first time (s) some base-plane cell has
-  ``h < 2 h*`` (null without wetting, or if it never happens);
+- ``t_nuc_sequential``, ``t_nuc_monolithic``: first time (s) with a dry area, as in
+  :func:`filmflow.diagnostics.nucleation_time` (base-plane film below the spinodal
+  thickness; null without wetting, or if it never happens);
 - ``steps``; ``iterations_sequential`` (fixed-point iterations), ``iterations_monolithic``
   (Newton iterations), totals over the replayed steps; ``linear_iterations_*`` (Krylov:
   the FiPy GMRES iterations of the sequential increment solves; the outer GMRES iterations of
@@ -29,7 +30,7 @@ import time as _time
 
 import numpy as np
 
-from .diagnostics import dry_mask, dry_threshold
+from .diagnostics import model_diagnostics, nucleation_time
 
 
 class _Recorder:
@@ -76,17 +77,6 @@ def _count_linear(model):
 
 def _with_tolerance(config, tolerance):
     return dataclasses.replace(config, solver=dataclasses.replace(config.solver, tolerance=float(tolerance)))
-
-
-def nucleation_time(times, fields, topography, threshold):
-    """First time (s) at which a base-plane cell has ``h < threshold``; None if never or
-    ``threshold <= 0`` (no wetting)."""
-    if threshold <= 0:
-        return None
-    for t, h in zip(times, fields):
-        if dry_mask(h, topography, threshold).any():
-            return float(t)
-    return None
 
 
 def _replay(model, initial, dts, stats=None):
@@ -150,13 +140,10 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     grid, force = seq_model.grid, seq_model.force
     rel_h, rel_load = _differences(grid, force, seq[:n], mono_steps)
 
-    threshold = dry_threshold(config)
-    t0 = recorder.initial.time
-
     def t_nuc(steps):
-        return nucleation_time([t0] + [s["result"].state.time for s in steps],
-                               [recorder.initial.h] + [s["result"].state.h for s in steps],
-                               seq_model.topography, threshold)
+        # the project's definition (filmflow.diagnostics): the first state with a dry area
+        states = [recorder.initial] + [s["result"].state for s in steps]
+        return nucleation_time([model_diagnostics(seq_model, st) for st in states])
 
     mstats = [s.get("stats", {}) for s in mono_steps]
     report = {
