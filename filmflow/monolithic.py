@@ -268,8 +268,11 @@ class MonolithicFilm:
             else:
                 history.append(trial["residual"])
                 loads.append(trial["load"])
+                # typically the residual's evaluation noise (the free traction is a CG solve
+                # to rtol 1e-13; M ~ h^3 of the thick outer film amplifies its error) ~ 1e-10 dt/1e-4 s
                 return fail(f"line search failed at Newton iteration {k + 1} (GMRES info {info}, "
-                            f"forcing {eta:.1e}; residual {it['residual']:.2e})", it)
+                            f"forcing {eta:.1e}; residual {it['residual']:.2e}: at the residual's noise "
+                            f"floor if that is near the tolerance {self.tolerance:.1e})", it)
             steps.append(lam)
             previous_norm = it["norm"]
             it = trial

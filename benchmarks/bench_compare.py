@@ -1,0 +1,111 @@
+"""Sequential fixed point against the monolithic Newton reference (issue 6), three cases.
+
+    PYTHONPATH=. python benchmarks/bench_compare.py [rigid] [hertz] [dewetting] [--out DIR]
+
+- ``rigid``: the rigid-sphere squeeze (Taylor), undeformed start, 1 um gap, 32^2 quarter
+  cells; secant (sequential) against Newton on the apex equation (monolithic).
+- ``hertz``: the soft Hertz squeeze of the demo scaled to a flat substrate, 32^2 quarter
+  cells, adaptive steps 10 us -> ~1 ms over 10 ms; fixed-point tolerances 1e-4, 1e-6, 1e-8
+  against the Newton reference at 1e-8.
+- ``dewetting``: partial wetting (theta = 30 deg, h* = 50 nm, a 60 deg defect at the
+  origin) on a pillar array (d_p = 25 um, a = 50 um, the paper's contact pressure), 32^2
+  quarter cells (the pillar edge widened to 10 um to be resolved), to 0.5 s: past nucleation.
+
+Each case writes DIR/<case>/compare.json and the two plots; a table is printed at the end.
+Runs take ~1 min (rigid, hertz) and several minutes (dewetting) on one core.
+"""
+
+import argparse
+import json
+import pathlib
+import sys
+import warnings
+
+from filmflow.compare import compare
+from filmflow.config import Config
+
+E, NU = 1.365e6, 0.499
+E_STAR = E / (1 - NU**2)
+
+
+def rigid():
+    return Config.from_dict({
+        "elastomer": {"rigid": True, "radius": 1e-3},
+        "load": {"force": 1e-3},
+        "domain": {"half_width": 0.5e-3, "cells": 64, "symmetry": "quarter"},
+        "time": {"start": "undeformed", "initial_gap": 1e-6, "end": 2e-2, "dt_initial": 1e-4, "dt_max": 5e-3},
+        "solver": {"tolerance": 1e-10},
+    }), []
+
+
+def hertz():
+    return Config.from_dict({
+        "elastomer": {"radius": 0.28e-3},
+        "load": {"force": 3.7e-4},
+        "domain": {"half_width": 80e-6, "cells": 64, "symmetry": "quarter"},
+        "time": {"end": 1e-2, "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-5, "dt_max": 0.1},
+        "solver": {"tolerance": 1e-8, "max_iterations": 200},
+    }), [1e-4, 1e-6, 1e-8]
+
+
+def dewetting():
+    a = 50e-6
+    radius = a / 0.125  # the paper's a/R: p0 = 145 kPa
+    cells = 64
+    return Config.from_dict({
+        "elastomer": {"radius": radius},
+        "load": {"force": 4 * E_STAR * a**3 / (3 * radius)},
+        "substrate": {"period": 25e-6, "rows": 6, "pillar_radius": 3.5e-6, "pillar_height": 1e-6,
+                      "edge_width": 4 * 160e-6 / cells},
+        "domain": {"half_width": 80e-6, "cells": cells, "symmetry": "quarter"},
+        "time": {"end": 0.5, "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": 0.05},
+        "solver": {"max_iterations": 80},
+        "wetting": {"enabled": True, "contact_angle": 30.0, "surface_tension": 0.022, "precursor": 50e-9},
+        "defect": {"enabled": True, "radius": 5e-6, "contact_angle": 60.0, "edge_width": 2e-6},
+    }), []
+
+
+CASES = {"rigid": rigid, "hertz": hertz, "dewetting": dewetting}
+
+
+def _g(x, fmt=".2e"):
+    return "-" if x is None else format(x, fmt)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("cases", nargs="*", help=f"any of {', '.join(CASES)} (default: all)")
+    parser.add_argument("--out", default="/tmp/bench_compare")
+    args = parser.parse_args(argv)
+    unknown = set(args.cases) - set(CASES)
+    if unknown:
+        parser.error(f"unknown case(s) {sorted(unknown)}; choose from {list(CASES)}")
+    reports = {}
+    for name in args.cases or list(CASES):
+        config, tolerances = CASES[name]()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # FiPy's DivergenceWarning of inner solves that stop at maxit
+            report = compare(config, pathlib.Path(args.out) / name, tolerances=tolerances)
+        reports[name] = report
+        print(f"{name}: {report['sequential_status']}; {report['monolithic_status']}", file=sys.stderr)
+    print("| case | steps | max dh/h | max dload/F | fixed-point it (max/step) | Newton it (max/step) "
+          "| Krylov seq / Newton GMRES (precon) | wall seq / mono (s) | t_nuc seq / mono (s) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for name, r in reports.items():
+        print(f"| {name} | {r['steps']} | {_g(r['max_rel_diff_h'])} | {_g(r['max_rel_diff_load'])} "
+              f"| {r['iterations_sequential']} ({r['max_iterations_sequential']}) "
+              f"| {r['iterations_monolithic']} ({r['max_iterations_monolithic']}) "
+              f"| {r['linear_iterations_sequential']} / {r['linear_iterations_monolithic']} "
+              f"({r['preconditioner_iterations_monolithic']}) "
+              f"| {r['wall_sequential']:.1f} / {r['wall_monolithic']:.1f} "
+              f"| {_g(r['t_nuc_sequential'], '.4g')} / {_g(r['t_nuc_monolithic'], '.4g')} |")
+        for s in r["tolerance_sweep"]:
+            print(f"|   fixed point tol {s['tolerance']:.0e} | {s['steps']} | {_g(s['max_rel_diff_h'])} "
+                  f"| {_g(s['max_rel_diff_load'])} | {s['iterations']} | | {s['linear_iterations']} / | "
+                  f"{s['wall']:.1f} / | |")
+    print(json.dumps({k: {key: v for key, v in r.items() if key != "per_step"} for k, r in reports.items()},
+                     indent=1), file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
