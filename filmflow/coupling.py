@@ -41,6 +41,10 @@ from .state import FilmState, StepResult
 from .wetting import DisjoiningPressure, adhesion_from_config
 
 
+# Smallest local stiffness of the increment operator, as a fraction of a = E* k0 / 4.
+C_FLOOR = 0.1
+
+
 class ResolutionWarning(UserWarning):
     """A configuration the grid resolves poorly (see :meth:`filmflow.config.Config.warnings`)."""
 
@@ -246,6 +250,18 @@ class CoupledFilm:
                 return self._rigid_step(state, dt)
             return self._soft_step(state, dt)
 
+    def local_stiffness(self, dpi):
+        """The coefficient ``c = max(a - Pi'(h), C_FLOOR a)`` (Pa/m) of the increment operator.
+
+        ``a - Pi'`` follows the film's own stiffness where Pi is repulsive (pillar tops, dry
+        spots). Where the attractive Pi' exceeds a the film is unstable at the grid scale and
+        ``a - Pi'`` would make the increment operator indefinite: GMRES then ran to its
+        iteration limit in every fixed-point iteration (measured on a 33 mJ/m^2 defect). The
+        floor keeps it positive; the fixed point carries the rest, and the step size control
+        shortens steps whose growth it cannot follow.
+        """
+        return np.maximum(self.stiffness_a - np.broadcast_to(dpi, self.grid.shape), C_FLOOR * self.stiffness_a)
+
     def _solve_increment(self, rhs):
         """FiPy solve of ``dh/dt - div(M c grad dh) + div(M grad(b lap dh)) = -rhs``."""
         g = self.grid
@@ -281,8 +297,7 @@ class CoupledFilm:
             p = q - pi
             r, net_div = self._residual(h, p, h_old, u_old, dt, q)
             residual = float(np.sqrt(np.mean((r * dt / h) ** 2)))
-            # increment: c = a - Pi'(h) keeps the local operator positive where Pi is repulsive
-            self._c.setValue(g.to_fipy(np.broadcast_to(self.stiffness_a - dpi, g.shape)))
+            self._c.setValue(g.to_fipy(self.local_stiffness(dpi)))
             self._h.setValue(g.to_fipy(h))
             dh = self._solve_increment(r)
             change = float(np.sqrt(np.mean((dh / h) ** 2)))
