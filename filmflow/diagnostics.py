@@ -5,7 +5,7 @@ Functions take the grid (``x``, ``y`` cell centres in m, ``cell_area`` m^2, ``we
 :class:`~filmflow.state.FilmState`; nothing here touches the solver. Full-plane integrals are
 ``weight * cell_area * sum``.
 
-Dry region: cells on the base plane (not on a pillar top, where ``z_topo > 1%`` of the highest
+Dry region (``A_dry``): cells on the base plane (not on a pillar top, where ``z_topo > 1%`` of the highest
 pillar) with ``h < threshold``. The threshold is the spinodal thickness
 ``h_s = h* (n/m)^(1/(n-m))`` (1.5 h* for n, m = 3, 2) when wetting is enabled: below it
 ``dPi/dh < 0`` and the film is on the stable, dry branch (under load it sits near or below h*),
@@ -19,12 +19,12 @@ import math
 import numpy as np
 
 COLUMNS = ("time", "dt", "apex_position", "load", "h_center", "h_min", "p_center", "contact_radius", "A_dry",
-           "r_cl_axis", "r_cl_diagonal", "fixed_point_iterations", "fixed_point_residual", "volume",
+           "A_spot", "r_cl_axis", "r_cl_diagonal", "fixed_point_iterations", "fixed_point_residual", "volume",
            "outflow_total")
-"""Column order of diagnostics.csv (SI units: s, s, m, N, m, m, Pa, m, m^2, m, m, -, -, m^3, m^3)."""
+"""Column order of diagnostics.csv (SI units: s, s, m, N, m, m, Pa, m, m^2, m^2, m, m, -, -, m^3, m^3)."""
 
 UNITS = dict(time="s", dt="s", apex_position="m", load="N", h_center="m", h_min="m", p_center="Pa",
-             contact_radius="m", A_dry="m^2", r_cl_axis="m", r_cl_diagonal="m", fixed_point_iterations="1",
+             contact_radius="m", A_dry="m^2", A_spot="m^2", r_cl_axis="m", r_cl_diagonal="m", fixed_point_iterations="1",
              fixed_point_residual="1", volume="m^3", outflow_total="m^3")
 
 # Fraction of the peak film pressure that marks the edge of the contact spot.
@@ -133,6 +133,20 @@ def dry_mask(h, topography, threshold):
     return (np.asarray(h) < threshold) & ~(np.asarray(topography) > _top_cut(topography))
 
 
+def spot_mask(grid, h, topography, threshold):
+    """The dry spot grown from the origin: the dry cells (:func:`dry_mask`) connected (through
+    faces) to the cell(s) at the origin; all False when the origin is not dry. Unlike
+    ``A_dry`` it leaves out dry patches elsewhere, such as the rim of the dimple of a small
+    contact that drains to the precursor on its own."""
+    import scipy.ndimage
+
+    dry = dry_mask(h, topography, threshold)
+    labels, _ = scipy.ndimage.label(dry)
+    centre = labels[np.ix_(_near_zero(grid.x), _near_zero(grid.y))]
+    keep = np.unique(centre[centre > 0])
+    return np.isin(labels, keep) if keep.size else np.zeros_like(dry)
+
+
 def contact_line_radii(grid, h, topography, threshold):
     """``(r_cl_axis, r_cl_diagonal)`` (m): distance from the origin to the first non-dry point
     along y = 0 and along y = x (see :func:`first_wet_point`); 0 when the origin is not dry."""
@@ -167,6 +181,7 @@ def diagnostics_row(grid, topography, state, result=None, outflow_total=0.0, dry
         p_center=center_value(grid, p),
         contact_radius=contact_radius(grid, p),
         A_dry=integral(grid, dry_mask(h, topography, dry_threshold)),
+        A_spot=integral(grid, spot_mask(grid, h, topography, dry_threshold)),
         r_cl_axis=r_axis,
         r_cl_diagonal=r_diag,
         fixed_point_iterations=int(result.iterations) if result is not None else 0,

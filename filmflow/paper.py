@@ -2,11 +2,12 @@
 
 Every case is the paper's material and array (E = 1.365 MPa, nu = 0.499, eta = 0.2646 Pa s,
 h_p = 1 um, r_p = 3.5 um, W = 2.95 mJ/m^2 from theta = 30 deg, a chemical defect of
-theta_d = 60 deg at the origin) at the paper's contact pressure p0 = 145 kPa (a/R = 0.125),
+theta_d = 90 deg, radius 5 um, at the origin) at the paper's contact pressure p0 = 145 kPa (a/R = 0.125),
 for the periods :data:`PERIODS` (inf = flat). Two settings:
 
-- ``quick``: contact radius a = 50 um, pillar edge widened to s_p = 5 um, dx = 1.25 um,
-  h* = 50 nm (contact-line zone E* h*^2 / W = 1.5 um), quarter domain. A few minutes per case.
+- ``quick``: contact radius a = 40 um, pillar edge widened to s_p = 6.7 um, dx = 1.67 um
+  (4 cells across the edge), h* = 50 nm (contact-line zone E* h*^2 / W = 1.5 um, 0.9 cells),
+  quarter domain, steps up to 0.1 s. A few minutes per case.
 - full: the paper's a = 250 um (R = 2 mm, F = 18.9 mN), s_p = 2.5 um, dx = 0.625 um
   (4 cells across the edge), h* = 50 nm, quarter domain: 410k cells, hours per case.
 
@@ -34,8 +35,10 @@ CONTACT_OVER_RADIUS = 0.125
 
 SETTINGS = {
     # contact radius a (m), pillar edge s_p (m), cell size (m), precursor h* (m), end time (s)
-    "quick": dict(contact_radius=50e-6, edge_width=5e-6, dx=1.25e-6, precursor=50e-9, end=5.0),
-    "full": dict(contact_radius=250e-6, edge_width=2.5e-6, dx=0.625e-6, precursor=50e-9, end=60.0),
+    "quick": {"contact_radius": 40e-6, "edge_width": 20e-6 / 3, "dx": 5e-6 / 3, "precursor": 50e-9, "end": 5.0,
+              "dt_max": 0.1, "linear_tolerance": 1e-6},
+    "full": {"contact_radius": 250e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "precursor": 50e-9, "end": 60.0,
+             "dt_max": 0.05, "linear_tolerance": 1e-6},
 }
 
 
@@ -66,13 +69,13 @@ def case_config(period, quick=True):
         "substrate": substrate,
         "load": {"force": force},
         "domain": {"half_width": half_width, "cells": cells, "symmetry": "quarter"},
-        "time": {"end": s["end"], "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": 0.05,
+        "time": {"end": s["end"], "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": s["dt_max"],
                  "stop_at_edge": True},
         "output": {"every": 1},
-        "solver": {"max_iterations": 80},
+        "solver": {"max_iterations": 80, "linear_tolerance": s["linear_tolerance"]},
         "wetting": {"enabled": True, "contact_angle": 30.0, "surface_tension": 0.022,
                     "precursor": s["precursor"]},
-        "defect": {"enabled": True, "radius": 5e-6, "contact_angle": 60.0, "edge_width": 2e-6},
+        "defect": {"enabled": True, "radius": 5e-6, "contact_angle": 90.0, "edge_width": 2e-6},
     })
 
 

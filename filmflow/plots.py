@@ -86,7 +86,8 @@ def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS):
 
 
 def figure7(out_dir, names):
-    """(a) r_cl along the axis (solid) and the diagonal (dashed) versus t - t_nuc; (b) sqrt(A_dry)."""
+    """(a) r_cl along the axis (solid) and the diagonal (dashed) versus t - t_nuc; (b) sqrt(A_spot)
+    (the dry spot grown from the defect, solid) and sqrt(A_dry) (all dry base plane, dotted)."""
     _, plt = _pyplot()
     out_dir = pathlib.Path(out_dir)
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(10, 4))
@@ -100,11 +101,12 @@ def figure7(out_dir, names):
         colour = "k" if name == "flat" else f"C{i}"
         ax_a.plot(t[keep], d["r_cl_axis"][keep] * 1e6, "-", color=colour, label=_label(name))
         ax_a.plot(t[keep], d["r_cl_diagonal"][keep] * 1e6, "--", color=colour)
-        ax_b.plot(t[keep], np.sqrt(d["A_dry"][keep]) * 1e6, "-", color=colour, label=_label(name))
+        ax_b.plot(t[keep], np.sqrt(d["A_spot"][keep]) * 1e6, "-", color=colour, label=_label(name))
+        ax_b.plot(t[keep], np.sqrt(d["A_dry"][keep]) * 1e6, ":", color=colour, lw=0.8)
     ax_a.set_xlabel("$t - t_{nuc}$ (s)")
     ax_a.set_ylabel("$r_{cl}$ (um): axis solid, diagonal dashed")
     ax_b.set_xlabel("$t - t_{nuc}$ (s)")
-    ax_b.set_ylabel(r"$\sqrt{A_{dry}}$ (um)")
+    ax_b.set_ylabel(r"$\sqrt{A}$ (um): spot from the defect solid, all dry dotted")
     ax_b.legend(fontsize=8)
     fig.tight_layout()
     path = out_dir / "figure7.png"

@@ -137,3 +137,17 @@ def test_dewetting_summary_times_and_anisotropy_from_rows():
     none = dg.dewetting_summary([dict(time=0.0, A_dry=0.0, r_cl_axis=0.0, r_cl_diagonal=0.0, contact_radius=1e-5)],
                                 1e-6)
     assert none["t_nuc"] is None and none["t_edge"] is None and set(none["anisotropy"].values()) == {None}
+
+
+@pytest.mark.parametrize("symmetry", ["none", "quarter"])
+def test_spot_area_keeps_only_the_dry_region_connected_to_the_origin(symmetry):
+    g = grid(128, symmetry)
+    r = np.hypot(g.X, g.Y)
+    h_star, rd, ring = 10e-9, 30e-6, (60e-6, 70e-6)
+    h = np.where((r < rd) | ((r > ring[0]) & (r < ring[1])), h_star, 10 * h_star)
+    row = dg.diagnostics_row(g, np.zeros_like(h), state(g, h), dry_threshold=2 * h_star)
+    assert row["A_spot"] == pytest.approx(math.pi * rd**2, rel=0.02)
+    assert row["A_dry"] == pytest.approx(math.pi * (rd**2 + ring[1] ** 2 - ring[0] ** 2), rel=0.02)
+    # the ring alone (wet origin): no spot
+    h_ring = np.where((r > ring[0]) & (r < ring[1]), h_star, 10 * h_star)
+    assert dg.diagnostics_row(g, np.zeros_like(h), state(g, h_ring), dry_threshold=2 * h_star)["A_spot"] == 0

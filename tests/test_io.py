@@ -43,7 +43,8 @@ def test_config_and_diagnostics_are_on_disk_before_close(tmp_path):
     # flushed: readable while the writer is still open (a killed run keeps its rows)
     d = read_diagnostics(tmp_path / "run")
     assert list(d) == list(COLUMNS)
-    assert d["time"].tolist() == [0.0, 0.0] and d["volume"].tolist() == [13.0, 26.0]
+    volume = float(COLUMNS.index("volume"))
+    assert d["time"].tolist() == [0.0, 0.0] and d["volume"].tolist() == [volume, 2 * volume]
     assert d["fixed_point_iterations"].tolist() == [7, 7] and np.isnan(d["contact_radius"]).all()
     header = (tmp_path / "run" / "diagnostics.csv").read_text().splitlines()[0]
     assert header == ",".join(COLUMNS)
