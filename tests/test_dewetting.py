@@ -1,0 +1,100 @@
+"""Dewetting under the soft sphere: nucleation at the chemical defect, the shape of the dry spot
+and its growth (MODEL.md sections 3, 7). The flat case is the demo's contact (a = 35 um at the
+paper's p0 = 145 kPa) with h* = 50 nm and a 6 um defect of theta_d = 90 deg (W_d = 22 mJ/m^2)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from filmflow.config import Config
+from filmflow.coupling import build_model
+from filmflow.diagnostics import dry_mask, dry_threshold
+from filmflow.driver import run
+
+DEFECT_RADIUS, DEFECT_EDGE = 6e-6, 2e-6
+
+FLAT = {
+    "elastomer": {"radius": 0.28e-3},
+    "load": {"force": 3.7e-4},
+    "domain": {"half_width": 60e-6, "cells": 64, "symmetry": "quarter"},
+    "time": {"end": 0.6, "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": 0.05},
+    "solver": {"max_iterations": 80},
+    "wetting": {"enabled": True, "precursor": 50e-9},
+    "defect": {"enabled": True, "radius": DEFECT_RADIUS, "edge_width": DEFECT_EDGE, "contact_angle": 90.0},
+}
+
+
+class MemoryWriter:
+    """Keeps every state in memory (the driver's writer interface)."""
+
+    def __init__(self):
+        self.states = []
+
+    def set_geometry(self, grid, topography):
+        pass
+
+    def write_step(self, row):
+        pass
+
+    def write_snapshot(self, state, index):
+        self.states.append(state)
+        return index
+
+    def write_summary(self, summary):
+        self.summary = summary
+
+
+def simulate(changes):
+    cfg = Config.from_dict(FLAT).updated({"output": {"every": 1}, **changes})
+    with pytest.warns(UserWarning, match="contact-line zone"):
+        model = build_model(cfg)
+    writer = MemoryWriter()
+    summary = run(model, writer)
+    assert summary.status == "completed", summary.message
+    return model, summary.rows, writer.states
+
+
+@pytest.fixture(scope="module")
+def flat():
+    return simulate({})
+
+
+def test_dry_spot_nucleates_at_the_defect_and_nowhere_else(flat):
+    model, rows, states = flat
+    threshold = dry_threshold(model.config)
+    k = next(i for i, r in enumerate(rows) if r["A_dry"] > 0)
+    t_nuc = rows[k]["time"]
+    dry = dry_mask(states[k].h, model.topography, threshold)
+    r = np.hypot(model.grid.X, model.grid.Y)
+    assert r[dry].max() <= DEFECT_RADIUS + DEFECT_EDGE / 2 + model.grid.dx
+    # the same contact without the defect: still wet everywhere three times later (it dries
+    # eventually, at the rim of its dimple, where the film is thinnest)
+    _, twin_rows, _ = simulate({"defect": {"enabled": False}, "time": {"end": 3 * t_nuc}})
+    assert max(row["A_dry"] for row in twin_rows) == 0
+
+
+def test_dry_spot_on_a_flat_substrate_stays_round(flat):
+    _, rows, _ = flat
+    grown = [r for r in rows if r["r_cl_axis"] >= DEFECT_RADIUS + DEFECT_EDGE]
+    assert len(grown) >= 3, "the spot did not outgrow the defect"
+    ratios = np.array([r["r_cl_axis"] / r["r_cl_diagonal"] for r in grown])
+    assert np.abs(ratios - 1).max() < 0.03, ratios
+
+
+def test_dry_area_never_decreases_under_constant_load(flat):
+    _, rows, _ = flat
+    a_dry = np.array([r["A_dry"] for r in rows])
+    a_spot = np.array([r["A_spot"] for r in rows])
+    assert a_dry[-1] > 0 and a_spot[-1] > math.pi * DEFECT_RADIUS**2
+    assert (np.diff(a_dry) >= 0).all() and (np.diff(a_spot) >= 0).all()
+    # the load balance holds through nucleation and growth
+    assert np.allclose([r["load"] for r in rows], FLAT["load"]["force"], rtol=1e-6)
+
+
+def test_full_plane_keeps_the_mirror_symmetry_of_a_symmetric_case():
+    model, rows, states = simulate({"domain": {"cells": 32, "symmetry": "none"}, "time": {"end": 0.15}})
+    assert rows[-1]["A_dry"] > 0, "no dry spot: the test would not see the dewetting phase"
+    h = states[-1].h
+    for mirrored in (h[::-1, :], h[:, ::-1], h.T):
+        assert np.abs(mirrored / h - 1).max() < 1e-6
