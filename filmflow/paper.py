@@ -79,6 +79,22 @@ def case_config(period, quick=True):
     })
 
 
+def small_flat_case(cells=64, end=0.6):
+    """A small dewetting case on a flat substrate, a minute on a laptop: the demo's contact
+    (a = 35 um, R = 0.28 mm, p0 = 145 kPa), h* = 50 nm, a 6 um defect of theta_d = 90 deg
+    (W_d = 22 mJ/m^2), ``cells`` across the full 120 um square (quarter domain). The tests and
+    the grid-convergence benchmark use it."""
+    return Config.from_dict({
+        "elastomer": {"radius": 0.28e-3},
+        "load": {"force": 3.7e-4},
+        "domain": {"half_width": 60e-6, "cells": cells, "symmetry": "quarter"},
+        "time": {"end": end, "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": 0.05},
+        "solver": {"max_iterations": 80},
+        "wetting": {"enabled": True, "precursor": 50e-9},
+        "defect": {"enabled": True, "radius": 6e-6, "edge_width": 2e-6, "contact_angle": 90.0},
+    })
+
+
 def _completed(out_dir, config):
     """The summary of a completed run of ``config`` in ``out_dir``, or None."""
     out_dir = pathlib.Path(out_dir)

@@ -1,28 +1,19 @@
 """Dewetting under the soft sphere: nucleation at the chemical defect, the shape of the dry spot
-and its growth (MODEL.md sections 3, 7). The flat case is the demo's contact (a = 35 um at the
-paper's p0 = 145 kPa) with h* = 50 nm and a 6 um defect of theta_d = 90 deg (W_d = 22 mJ/m^2)."""
+and its growth (MODEL.md sections 3, 7), on :func:`filmflow.paper.small_flat_case` (the demo's
+contact, a = 35 um at p0 = 145 kPa, h* = 50 nm, a 6 um defect of theta_d = 90 deg)."""
 
 import math
 
 import numpy as np
 import pytest
 
-from filmflow.config import Config
 from filmflow.coupling import build_model
 from filmflow.diagnostics import dry_mask, dry_threshold
 from filmflow.driver import run
+from filmflow.paper import small_flat_case
 
-DEFECT_RADIUS, DEFECT_EDGE = 6e-6, 2e-6
-
-FLAT = {
-    "elastomer": {"radius": 0.28e-3},
-    "load": {"force": 3.7e-4},
-    "domain": {"half_width": 60e-6, "cells": 64, "symmetry": "quarter"},
-    "time": {"end": 0.6, "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": 0.05},
-    "solver": {"max_iterations": 80},
-    "wetting": {"enabled": True, "precursor": 50e-9},
-    "defect": {"enabled": True, "radius": DEFECT_RADIUS, "edge_width": DEFECT_EDGE, "contact_angle": 90.0},
-}
+FLAT = small_flat_case()
+DEFECT_RADIUS, DEFECT_EDGE = FLAT.defect.radius, FLAT.defect.edge_width
 
 
 class MemoryWriter:
@@ -46,7 +37,7 @@ class MemoryWriter:
 
 
 def simulate(changes):
-    cfg = Config.from_dict(FLAT).updated({"output": {"every": 1}, **changes})
+    cfg = FLAT.updated({"output": {"every": 1}, **changes})
     with pytest.warns(UserWarning, match="contact-line zone"):
         model = build_model(cfg)
     writer = MemoryWriter()
@@ -89,7 +80,7 @@ def test_dry_area_never_decreases_under_constant_load(flat):
     assert a_dry[-1] > 0 and a_spot[-1] > math.pi * DEFECT_RADIUS**2
     assert (np.diff(a_dry) >= 0).all() and (np.diff(a_spot) >= 0).all()
     # the load balance holds through nucleation and growth
-    assert np.allclose([r["load"] for r in rows], FLAT["load"]["force"], rtol=1e-6)
+    assert np.allclose([r["load"] for r in rows], FLAT.load.force, rtol=1e-6)
 
 
 def test_full_plane_keeps_the_mirror_symmetry_of_a_symmetric_case():

@@ -1,0 +1,78 @@
+"""Dewetting benchmarks: grid convergence of the dry spot, and the cost of the paper's cases.
+
+    python benchmarks/bench_dewetting.py convergence [--cells 64,128]
+    python benchmarks/bench_dewetting.py full-step [--steps 1]
+
+``convergence`` runs :func:`filmflow.paper.small_flat_case` at each resolution and prints
+sqrt(A_spot) and r_cl_axis at common times (interpolated) with the wall time, steps and
+fixed-point iterations. ``full-step`` times the first steps of the full-settings d_p = 25 um
+case (the paper's a = 250 um; 410k cells on the quarter) to estimate what a full run costs.
+The wall time of ``filmflow paper --figure 7 --quick`` is measured with the command itself
+(it prints it) and goes into the README table.
+"""
+
+import argparse
+import time
+import warnings
+
+import numpy as np
+
+from filmflow.coupling import ResolutionWarning, build_model
+from filmflow.driver import run
+from filmflow.paper import case_config, small_flat_case
+
+
+def convergence(cells_list, times=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)):
+    table = {}
+    for cells in cells_list:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ResolutionWarning)
+            model = build_model(small_flat_case(cells))
+        summary = run(model)
+        t = np.array([r["time"] for r in summary.rows])
+        spot = np.sqrt(np.array([r["A_spot"] for r in summary.rows]))
+        axis = np.array([r["r_cl_axis"] for r in summary.rows])
+        table[cells] = (np.interp(times, t, spot), np.interp(times, t, axis))
+        t_nuc = next((r["time"] for r in summary.rows if r["A_dry"] > 0), None)
+        print(f"cells {cells}: dx = {model.grid.dx * 1e6:.2f} um, {summary.steps} steps, "
+              f"{summary.iterations} fixed-point iterations, {summary.wall_time:.0f} s, t_nuc = {t_nuc:.3f} s")
+    print("t (s) | " + " | ".join(f"sqrt(A_spot) {c} (um)" for c in cells_list) + " | "
+          + " | ".join(f"r_cl_axis {c} (um)" for c in cells_list))
+    for i, t in enumerate(times):
+        print(f"{t:.2f} | " + " | ".join(f"{table[c][0][i] * 1e6:.2f}" for c in cells_list) + " | "
+              + " | ".join(f"{table[c][1][i] * 1e6:.2f}" for c in cells_list))
+
+
+def full_step(steps):
+    cfg = case_config(25e-6, quick=False)
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ResolutionWarning)
+        model = build_model(cfg)
+    state = model.initial_state()
+    print(f"full d_p = 25 um: {model.grid.shape[0]}^2 cells (quarter), set-up {time.perf_counter() - start:.0f} s")
+    dt = cfg.time.dt_initial
+    for _ in range(steps):
+        start = time.perf_counter()
+        result = model.step(state, dt)
+        print(f"  step dt = {dt:.1e} s: converged {result.converged}, {result.iterations} iterations, "
+              f"{time.perf_counter() - start:.0f} s")
+        state = result.state if result.converged else state
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="what", required=True)
+    p = sub.add_parser("convergence")
+    p.add_argument("--cells", default="64,128")
+    p = sub.add_parser("full-step")
+    p.add_argument("--steps", type=int, default=1)
+    args = parser.parse_args()
+    if args.what == "convergence":
+        convergence([int(c) for c in args.cells.split(",")])
+    else:
+        full_step(args.steps)
+
+
+if __name__ == "__main__":
+    main()
