@@ -89,3 +89,18 @@ def test_full_plane_keeps_the_mirror_symmetry_of_a_symmetric_case():
     h = states[-1].h
     for mirrored in (h[::-1, :], h[:, ::-1], h.T):
         assert np.abs(mirrored / h - 1).max() < 1e-6
+
+
+@pytest.mark.slow
+def test_dry_spot_growth_converges_under_grid_refinement(flat):
+    """64 -> 128 cells (dx = 1.9 -> 0.94 um): sqrt(A_spot)(t) agrees within 5% once the spot
+    has outgrown the defect (t >= 0.3 s; before, the coarse grid merges the first dry ring
+    at the defect edge into a disc earlier). Measured: 1-4% (README)."""
+    _, coarse_rows, _ = flat
+    _, fine_rows, _ = simulate({"domain": {"cells": 128}})
+    times = np.array([0.3, 0.4, 0.5, 0.6])
+
+    def spot(rows):
+        return np.interp(times, [r["time"] for r in rows], np.sqrt([r["A_spot"] for r in rows]))
+
+    assert np.abs(spot(coarse_rows) / spot(fine_rows) - 1).max() < 0.05
