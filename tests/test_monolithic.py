@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from elastic import reference as ref
-from filmflow.compare import compare
+from filmflow.cli import main
 from filmflow.config import Config
 from filmflow.coupling import CoupledFilm, build_model
 from filmflow.driver import run
@@ -153,11 +153,15 @@ def test_driver_runs_the_monolithic_solver():
     assert summary.rows[-1]["load"] == pytest.approx(3.7e-4, rel=1e-8)
 
 
-def test_compare_writes_the_report_and_plots(tmp_path):
+def test_compare_command_writes_the_report_and_plots(tmp_path, capsys):
+    path = tmp_path / "tiny.toml"
+    path.write_text(Config.from_dict(TINY).to_toml())
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        report = compare(Config.from_dict(TINY), tmp_path, tolerances=[1e-4])
-    saved = json.loads((tmp_path / "compare.json").read_text())
+        code = main(["compare", str(path), "--out", str(tmp_path / "cmp"), "--json", "--tolerances", "1e-4"])
+    assert code == 0
+    saved = json.loads((tmp_path / "cmp" / "compare.json").read_text())
+    assert json.loads(capsys.readouterr().out) == saved
     for key in ("max_rel_diff_h", "max_rel_diff_load", "t_nuc_sequential", "t_nuc_monolithic", "steps",
                 "iterations_sequential", "iterations_monolithic", "wall_sequential", "wall_monolithic"):
         assert key in saved
@@ -165,11 +169,11 @@ def test_compare_writes_the_report_and_plots(tmp_path):
     assert saved["max_rel_diff_h"] < 1e-6
     assert saved["iterations_sequential"] > saved["iterations_monolithic"] > 0
     # the loose fixed point is measurably further from the reference than the tight one
-    loose = report["tolerance_sweep"][0]
+    loose = saved["tolerance_sweep"][0]
     assert loose["max_rel_diff_h"] > 10 * saved["max_rel_diff_h"]
     assert loose["iterations"] < saved["iterations_sequential"]
     for name in ("compare_diff.png", "convergence.png"):
-        assert (tmp_path / name).stat().st_size > 1000
+        assert (tmp_path / "cmp" / name).stat().st_size > 1000
 
 
 @pytest.mark.slow
