@@ -21,7 +21,7 @@ product ::
 (K applied matrix-free by FFT; the free traction by conjugate gradients), right-
 preconditioned by the block factorisation of ``[[A, b], [c^T, d]]``: A the FiPy local-
 stiffness film operator of CoupledFilm (``dh/dt - div(M c grad dh) + div(M grad(b lap dh))``,
-GMRES + pyamg, ``CoupledFilm._solve_increment``), ``b = dR/dD``, ``c^T v = integral(K(1) v)/F``
+``c = CoupledFilm.local_stiffness(Pi')``, GMRES + pyamg, ``CoupledFilm._solve_increment``), ``b = dR/dD``, ``c^T v = integral(K(1) v)/F``
 (K symmetric), ``d = dL/dD`` and the scalar Schur complement ``d - c^T A^-1 b``. Forcing
 terms: Eisenstat-Walker (choice 2); a backtracking line search on the residual norm that
 keeps h > 0. Converged when ``RMS(R dt / h) < tolerance`` (CoupledFilm's criterion) and
@@ -158,7 +158,7 @@ class MonolithicFilm:
         m, g = self.model, self.model.grid
         # the residual and product evaluations leave other fields in the shared FiPy variables
         m._inv_dt.setValue(1.0 / ctx["dt"])
-        m._c.setValue(g.to_fipy(np.broadcast_to(m.stiffness_a - it["dpi"], g.shape)))
+        m._c.setValue(g.to_fipy(m.local_stiffness(it["dpi"])))
         m._h.setValue(g.to_fipy(it["h"]))
         x = -m._solve_increment(rhs)
         ctx["precon_iterations"] += int(m.precon.last_iterations)
