@@ -19,10 +19,11 @@ product ::
     dq = K dh - dD K(1),    dp = dq - Pi'(h) dh,    J_L = integral(dq) / F
 
 (K applied matrix-free by FFT; the free traction by conjugate gradients), right-
-preconditioned by the block factorisation of ``[[A, b], [c^T, d]]``: A the FiPy local-
-stiffness film operator of CoupledFilm (``dh/dt - div(M c grad dh) + div(M grad(b lap dh))``,
-``c = CoupledFilm.local_stiffness(Pi')``, GMRES + pyamg, ``CoupledFilm._solve_increment``), ``b = dR/dD``, ``c^T v = integral(K(1) v)/F``
-(K symmetric), ``d = dL/dD`` and the scalar Schur complement ``d - c^T A^-1 b``. Forcing
+preconditioned by the block factorisation of ``[[A, j], [l^T, d]]``: A the FiPy local-
+stiffness film operator of CoupledFilm, ``dh/dt - div(M c grad dh) + div(M grad(b lap dh))``
+with ``c = CoupledFilm.local_stiffness(Pi')`` (GMRES + pyamg, ``CoupledFilm._solve_increment``);
+``j = dR/dD``, ``l^T v = integral(K(1) v) / F`` (K symmetric), ``d = dL/dD`` and the scalar
+Schur complement ``d - l^T A^-1 j``. Forcing
 terms: Eisenstat-Walker (choice 2); a backtracking line search on the residual norm that
 keeps h > 0. Converged when ``RMS(R dt / h) < tolerance`` (CoupledFilm's criterion) and
 ``|L| < tolerance``.
@@ -173,14 +174,14 @@ class MonolithicFilm:
         b, d = self._jvp(it, ctx, np.zeros_like(h), 1.0)
         z2 = self._local_solve(it, ctx, b)
         if m.operator_name == "free":
-            ct = lambda v: g.integral(self._k1 * v) / m.force
+            lt = lambda v: g.integral(self._k1 * v) / m.force
         else:
-            ct = lambda v: -float(g.unfold(v).mean()) / self._length
-        schur = d - ct(z2)
+            lt = lambda v: -float(g.unfold(v).mean()) / self._length
+        schur = d - lt(z2)
 
         def precondition(w):
             z1 = self._local_solve(it, ctx, w[:n].reshape(h.shape) / row)
-            y = (w[n] - ct(z1)) / schur
+            y = (w[n] - lt(z1)) / schur
             return z1 - z2 * y, y
 
         def matvec(w):
