@@ -87,22 +87,33 @@ def _crossing(r, a, level, k):
 
 
 def first_wet_point(r, h, topography, threshold, top_cut):
-    """Distance (m) along a sampled ray ``r`` to the first point that is not dry, i.e. where
-    ``h`` rises through ``threshold`` or the ground rises through ``top_cut`` onto a pillar
-    top, each interpolated linearly in its own variable (the nearer crossing wins); 0 when the
-    first sample is not dry, ``r[-1]`` when the whole ray is dry."""
-    wet = (h >= threshold) | (topography > top_cut)
-    if len(r) == 0 or wet[0]:
+    """Distance (m) along a sampled ray ``r`` to the contact line: the first base-plane point
+    where ``h`` rises through ``threshold``, interpolated linearly; 0 when the first sample is
+    not dry, ``r[-1]`` when the whole ray is dry.
+
+    A pillar top on the way (``topography > top_cut``) is passed when the base plane just
+    beyond it is dry too (the line has gone round the pillar and detached); otherwise the line
+    is pinned at the pillar and the distance is the near edge of the top (where the ground
+    rises through ``top_cut``), as the paper's Fig. 7a follows it along the diagonal.
+    """
+    top = topography > top_cut
+    if len(r) == 0 or (h[0] >= threshold and not top[0]):
         return 0.0
-    k = int(np.argmax(wet))
-    if not wet[k]:
-        return float(r[-1])
-    hits = []
-    if h[k] >= threshold:
-        hits.append(_crossing(r, h, threshold, k))
-    if topography[k] > top_cut:
-        hits.append(_crossing(r, topography, top_cut, k))
-    return min(hits)
+    k = 0
+    while k < len(r):
+        if top[k]:
+            j = k
+            while j < len(r) and top[j]:
+                j += 1
+            if j == len(r):
+                return float(r[-1])
+            if h[j] >= threshold:
+                return _crossing(r, topography, top_cut, k) if k > 0 else 0.0
+            k = j
+        elif h[k] >= threshold:
+            return _crossing(r, h, threshold, k) if k > 0 else 0.0
+        k += 1
+    return float(r[-1])
 
 
 def contact_radius(grid, p):

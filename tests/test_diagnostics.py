@@ -77,7 +77,7 @@ def test_dry_disc_area_and_contact_line(symmetry):
     assert row["r_cl_diagonal"] == pytest.approx(rd, abs=1e-3 * g.dx)
 
 
-def test_pillar_tops_are_not_dry_and_stop_the_diagonal_contact_line():
+def test_pillar_tops_are_not_dry_and_pin_the_diagonal_contact_line():
     g = grid(200, "quarter")
     h = np.full(g.shape, 5e-9)                      # dry everywhere on the base plane
     d, rp, sp, hp = 40e-6, 8e-6, 4e-6, 1e-6          # one smoothed pillar at (d/2, d/2)
@@ -86,11 +86,16 @@ def test_pillar_tops_are_not_dry_and_stop_the_diagonal_contact_line():
     r1 = scipy.optimize.brentq(lambda r: pillar_profile(r, rp, hp, sp) - 0.01 * hp, rp, rp + sp)
     row = dg.diagnostics_row(g, topo, state(g, h), dry_threshold=2e-8)
     assert row["A_dry"] == pytest.approx(4 * (L**2 - math.pi * r1**2), rel=0.01)
+    # dry beyond the pillar as well: the line has gone round it, to the end of the domain
+    assert row["r_cl_diagonal"] == pytest.approx(math.sqrt(2) * g.x[-1])
+    assert row["r_cl_axis"] == pytest.approx(g.x[-1])
+    # wet beyond the pillar: pinned at its near edge
+    beyond = np.hypot(g.X, g.Y) > math.sqrt(2) * d / 2
+    row = dg.diagnostics_row(g, topo, state(g, np.where(beyond, 1e-7, h)), dry_threshold=2e-8)
     # the 1% level sits on the flat cubic foot of the smoothed edge, which linear
     # interpolation between diagonal cells (sqrt(2) dx apart) places up to a cell early
     assert row["r_cl_diagonal"] == pytest.approx(math.sqrt(2) * d / 2 - r1, abs=g.dx)
     assert row["r_cl_diagonal"] < math.sqrt(2) * d / 2 - r1
-    assert row["r_cl_axis"] == pytest.approx(g.x[-1])   # dry to the end of the domain
 
 
 def test_origin_wet_gives_zero_contact_line_and_no_dry_area_without_wetting():
