@@ -10,6 +10,7 @@ import pathlib
 
 import numpy as np
 
+from .config import Config
 from .diagnostics import ANISOTROPY_LEVELS
 from .io import list_snapshots, read_diagnostics, read_snapshot
 
@@ -60,9 +61,12 @@ def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS):
     out_dir = pathlib.Path(out_dir)
     fig, axes = plt.subplots(len(names), len(levels), figsize=(2.2 * len(levels), 2.2 * len(names)),
                              squeeze=False)
-    norm = matplotlib.colors.LogNorm(vmin=3e-8, vmax=2e-6)
+    # dry (~h*) to wet (a few 100 nm): the contrast that shows the spot
+    norm = matplotlib.colors.LogNorm(vmin=3e-8, vmax=5e-7)
     mesh = None
     for row, name in zip(axes, names):
+        # zoom onto the contact spot (1.2 Hertz radii), where the dry spot grows
+        view = 1.2e6 * Config.from_toml(out_dir / name / "config.toml").hertz_contact_radius
         for ax, level in zip(row, levels):
             s = _snapshot_at_radius(out_dir / name, level * pillar_height)
             ax.set_xticks([])
@@ -72,6 +76,8 @@ def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS):
             else:
                 x, y, f = _full_plane(s)
                 mesh = ax.pcolormesh(x * 1e6, y * 1e6, f["h"].T, shading="auto", cmap="viridis", norm=norm)
+                ax.set_xlim(-view, view)
+                ax.set_ylim(-view, view)
                 ax.set_aspect("equal")
             if ax is row[0]:
                 ax.set_ylabel(_label(name))
