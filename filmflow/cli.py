@@ -4,6 +4,7 @@
     filmflow config --print-defaults | --check CONFIG.toml
     filmflow demo --out DIR [--quiet] [--overwrite] | --print-config
     filmflow figures DIR
+    filmflow paper --figure 5|7|8 --out DIR [--quick] [--jobs N]
     filmflow compare CONFIG.toml --out DIR [--json] [--tolerances 1e-4,1e-6,1e-8]
 
 Bad input (configuration, output directory) is reported on stderr with exit code 2 before
@@ -182,6 +183,35 @@ def write_figures(out_dir, count=4):
     return written
 
 
+def _paper(args):
+    """Run the cases a paper figure needs (reusing completed ones) and draw it."""
+    import time
+
+    from .paper import FIGURE5_LEVELS, FIGURE_PERIODS, run_cases
+    from .plots import FIGURES
+
+    if args.jobs < 1:
+        raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+    out = pathlib.Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"output directory {str(out)!r} exists and is not a directory")
+    periods = FIGURE_PERIODS[args.figure]
+    _log(args, f"figure {args.figure}: {len(periods)} cases ({'quick' if args.quick else 'full'} settings) "
+               f"in {out}, {args.jobs} process(es)")
+    start = time.perf_counter()
+    results = run_cases(periods, out, quick=args.quick, jobs=args.jobs, log=lambda line: _log(args, line))
+    good = [name for name, r in results.items() if r.get("status") == "completed"]
+    options = {"levels": FIGURE5_LEVELS["quick" if args.quick else "full"]} if args.figure == 5 else {}
+    for path in FIGURES[args.figure](out, good, **options):
+        _log(args, f"wrote {path}")
+    _log(args, f"{time.perf_counter() - start:.0f} s wall time")
+    failed = sorted(set(results) - set(good))
+    if failed:
+        print(f"filmflow paper: cases failed: {', '.join(failed)} (files kept in {out})", file=sys.stderr)
+        return 1
+    return 0
+
+
 def _parser():
     parser = argparse.ArgumentParser(prog="filmflow", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -207,6 +237,14 @@ def _parser():
     p = sub.add_parser("figures", help="draw the figures of a run directory")
     p.add_argument("dir", help="run directory")
     p.set_defaults(func=_figures)
+
+    p = sub.add_parser("paper", help="run the paper's cases for Fig. 5, 7 or 8 and draw the figure")
+    p.add_argument("--figure", type=int, choices=(5, 7, 8), required=True, help="paper figure")
+    p.add_argument("--out", required=True, help="output directory (one sub-directory per case, reused)")
+    p.add_argument("--quick", action="store_true", help="coarse settings: minutes instead of hours per case")
+    p.add_argument("--jobs", type=int, default=2, help="cases run in parallel (processes; default 2)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_paper)
 
     p = sub.add_parser("compare", help="sequential fixed point against the monolithic Newton reference")
     p.add_argument("config", help="TOML configuration")

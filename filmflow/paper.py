@@ -30,6 +30,10 @@ PERIODS = (15e-6, 20e-6, 22e-6, 25e-6, 50e-6, 100e-6, math.inf)
 FIGURE_PERIODS = {5: PERIODS[:-1], 7: PERIODS, 8: PERIODS[:-1]}
 """The cases each figure needs."""
 
+# Fig. 5's moments r_cl_axis / h_p: the paper's, and smaller ones for the quick contact
+# (a = 40 um: the spot cannot pass r_cl/h_p = 40)
+FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "quick": (5, 10, 15, 20, 40)}
+
 # a/R of the paper (a = 250 um, R = 2 mm): keeps p0 = 2 E* a / (pi R) = 145 kPa at any a
 CONTACT_OVER_RADIUS = 0.125
 
