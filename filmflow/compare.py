@@ -16,7 +16,9 @@ trajectories are compared step by step at equal times. ``DIR/compare.json`` hold
   Newton and, separately, the FiPy GMRES iterations inside its preconditioner);
 - ``wall_sequential``, ``wall_monolithic``: seconds spent in the accepted steps;
 - ``tolerance_sweep`` (with ``tolerances``): the sequential scheme at each fixed-point
-  tolerance replaying the same steps, against the same monolithic trajectory.
+  tolerance replaying the same steps, against the same monolithic trajectory (a replay has no
+  step control: it stops at its first failed step, named in ``failure``, and the entry's
+  ``iterations_monolithic``/``wall_monolithic`` cover the same steps).
 
 Plots (matplotlib, Agg): ``compare_diff.png`` (differences against time) and
 ``convergence.png`` (residual against iteration for the step the fixed point found hardest).
@@ -176,6 +178,7 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
         "per_step": [{"time": s["result"].state.time, "dt": s["dt"], "fixed_point": int(s["result"].iterations),
                        "newton": int(m["result"].iterations), "krylov": int(m.get("stats", {}).get("krylov", 0)),
                        "rel_diff_h": dh, "rel_diff_load": dl,
+                       "wall_sequential": s["wall"], "wall_monolithic": m["wall"],
                        "newton_history": [float(x) for x in m["result"].history]}
                   for s, m, dh, dl in zip(seq, mono_steps, rel_h, rel_load)],
     }
@@ -190,7 +193,10 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
         sweep.append({"tolerance": tol, "steps": len(steps), "failure": failure,
                           "max_rel_diff_h": max(dh) if dh else None, "max_rel_diff_load": max(dl) if dl else None,
                           "iterations": int(sum(s["result"].iterations for s in steps)),
-                          "linear_iterations": int(count[0]), "wall": float(sum(s["wall"] for s in steps))})
+                          "linear_iterations": int(count[0]), "wall": float(sum(s["wall"] for s in steps)),
+                          # the reference's cost over the same steps (a replay can stop early)
+                          "iterations_monolithic": int(sum(s["result"].iterations for s in mono_steps[:len(steps)])),
+                          "wall_monolithic": float(sum(s["wall"] for s in mono_steps[:len(steps)]))})
     report["tolerance_sweep"] = sweep
 
     if out is not None:
