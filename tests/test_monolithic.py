@@ -176,17 +176,22 @@ def test_compare_command_writes_the_report_and_plots(tmp_path, capsys):
         assert (tmp_path / "cmp" / name).stat().st_size > 1000
 
 
-@pytest.mark.slow
-def test_newton_converges_where_the_fixed_point_fails_under_wetting():
-    # a 50 nm film under the Hertz load with a disjoining pressure (h* = 20 nm): the repulsive
-    # branch makes the coupling stiffer still; measured: the fixed point diverges, Newton 3 steps
+def test_newton_converges_fast_under_wetting():
+    # a 50 nm film under the Hertz load with a disjoining pressure (h* = 20 nm, spinodal 30 nm):
+    # the repulsive branch stiffens the film where it is thinnest; measured: Newton 3
+    # iterations, the fixed point 24 (it diverged before the increment operator's stiffness
+    # was floored, commit a005565)
     dis = DisjoiningPressure(0.022 * (1 - np.cos(np.radians(30))), 20e-9)
-    seq, mono = soft(disjoining=dis, max_iterations=100), MonolithicFilm(soft(disjoining=dis))
+    seq, mono = soft(disjoining=dis), MonolithicFilm(soft(disjoining=dis))
     state = seq.hertz_state(0.05e-6)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r_seq = seq.step(state, 1e-2)
     r_mono = mono.step(state, 1e-2)
-    assert r_mono.converged and r_mono.iterations <= 8, r_mono.message
-    assert not r_seq.converged
-    assert r_mono.state.h.min() > 0
+    assert r_seq.converged, r_seq.message
+    assert r_mono.converged, r_mono.message
+    assert r_mono.iterations <= 8
+    assert r_seq.iterations >= 3 * r_mono.iterations, (r_seq.iterations, r_mono.iterations)
+    assert rel_diff(r_seq.state.h, r_mono.state.h) < 1e-5
+    # the step did drain the film towards the precursor somewhere
+    assert r_mono.state.h.min() < 0.9 * state.h.min()
