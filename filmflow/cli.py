@@ -31,7 +31,8 @@ def _execute(args, config):
     from .io import RunWriter, check_output_dir
 
     check_output_dir(args.out, args.overwrite)
-    from .coupling import build_model  # FiPy and the kernels: only once the input is known good
+    # FiPy and the kernels: only once the input is known good
+    from .coupling import build_model
 
     model = build_model(config)
     with RunWriter(args.out, config, overwrite=args.overwrite) as writer:
@@ -85,6 +86,9 @@ def _compare(args):
     import json
 
     config = load_config(args.config)
+    report_path = pathlib.Path(args.out) / "compare.json"
+    if report_path.exists() and not args.overwrite:
+        raise ValueError(f"{str(report_path)!r} exists; choose another --out or pass --overwrite")
     tolerances = [float(t) for t in args.tolerances.split(",")] if args.tolerances else None
     from .compare import compare  # FiPy: only once the input is known good
 
@@ -250,6 +254,7 @@ def _parser():
     p.add_argument("config", help="TOML configuration")
     p.add_argument("--out", required=True, help="output directory (compare.json and plots)")
     p.add_argument("--json", action="store_true", help="print compare.json to stdout")
+    p.add_argument("--overwrite", action="store_true", help="replace a compare.json already in --out")
     p.add_argument("--tolerances", help="comma-separated fixed-point tolerances to sweep, e.g. 1e-4,1e-6,1e-8")
     p.add_argument("--reference-tolerance", type=float, default=None,
                    help="Newton tolerance (default: the smallest of solver.tolerance and --tolerances)")

@@ -174,6 +174,9 @@ def test_compare_command_writes_the_report_and_plots(tmp_path, capsys):
     assert loose["iterations"] < saved["iterations_sequential"]
     for name in ("compare_diff.png", "convergence.png"):
         assert (tmp_path / "cmp" / name).stat().st_size > 1000
+    # a second comparison into the same directory is refused before any work
+    assert main(["compare", str(path), "--out", str(tmp_path / "cmp")]) == 2
+    assert "--overwrite" in capsys.readouterr().err
 
 
 def test_newton_converges_fast_under_wetting():
