@@ -17,7 +17,7 @@ solves the increment
 
     dh/dt - div(M c grad dh) + div(M grad(b lap dh)) = -R(h_j)
 
-where ``c - b lap`` (``c = a - Pi'``, ``s(k) = a + b k^2 >= E*|k|/2``) is a local
+where ``c - b lap`` (``c = max(a - Pi', a/10)``, ``s(k) = a + b k^2 >= E*|k|/2``) is a local
 approximation of the elastic stiffness: it carries the stiff local part of the coupling
 inside the film solve, and the nonlocal remainder is iterated, accelerated by Anderson
 mixing. At convergence the increment vanishes and the exact discrete equations hold.

@@ -135,3 +135,26 @@ def test_progress_bar_only_on_a_terminal():
 def test_step_control_is_validated():
     with pytest.raises(ValueError, match="shrink"):
         StepControl(shrink=1.5)
+
+
+def test_stop_at_edge_ends_the_run_when_the_dry_spot_reaches_the_contact_edge(tmp_path):
+    class DrainingContact(ExponentialDecayDouble):
+        """The decaying uniform film under a pressure bump of radius ~ L/2: it falls below the
+        spinodal thickness (1.5 h*) everywhere at once, so the spot reaches the contact edge."""
+
+        def initial_state(self):
+            s = super().initial_state()
+            r = np.hypot(self.grid.X, self.grid.Y)
+            s.p[:] = np.maximum(0.0, 1 - (r / (0.5 * self.config.domain.half_width)) ** 2) * 1e5
+            return s
+
+    cfg = config().updated({"time": {"stop_at_edge": True}, "wetting": {"enabled": True, "precursor": 0.2e-6},
+                            "domain": {"symmetry": "none"}})
+    with RunWriter(tmp_path / "run", cfg) as writer:
+        summary = run(DrainingContact(cfg), writer)
+    # h = 1 um / (1 + dt/tau)^n drops below 0.3 um at t ~ tau ln(10/3) = 0.12 s
+    assert summary.status == "completed" and "contact edge" in summary.message
+    saved = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert saved["t_nuc"] == saved["t_edge"] == pytest.approx(summary.final_state.time)
+    assert 0.1 < saved["t_edge"] < 0.2 and summary.final_state.time < cfg.time.end
+    assert set(saved["anisotropy"]) == {"20", "40", "60", "80", "100"}
