@@ -102,8 +102,9 @@ def defect_field(X, Y, background, defect_energy, radius, edge_width, centre=(0.
 
 
 def contact_angle_field(X, Y, mean, jitter, correlation, seed=0):
-    """A smooth random contact-angle field (deg) on the grid ``X, Y`` (m): ``mean`` plus a
-    Gaussian random field of standard deviation ``jitter`` (deg) and Gaussian correlation
+    """A smooth random contact-angle field (deg) on the grid ``X, Y`` (m): ``mean`` plus a zero-mean
+    Gaussian random field of standard deviation ``jitter`` (deg; both exact over the grid) and
+    Gaussian correlation
     ``exp(-|dr|^2 / correlation^2)`` (m), seeded; made by filtering white noise with FFT
     (periodic over the grid), clipped into [1, 179] deg."""
     if jitter == 0:
@@ -115,6 +116,8 @@ def contact_angle_field(X, Y, mean, jitter, correlation, seed=0):
     k2 = kx[:, None] ** 2 + ky[None, :] ** 2
     # amplitude filter exp(-k^2 l^2 / 8): its square is the spectrum of exp(-r^2 / l^2)
     field = np.fft.ifft2(np.fft.fft2(noise) * np.exp(-k2 * correlation**2 / 8)).real
+    # exactly the requested mean and standard deviation over the grid
+    field -= field.mean()
     field *= jitter / field.std()
     return np.clip(mean + field, 1.0, 179.0)
 

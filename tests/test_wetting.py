@@ -199,3 +199,25 @@ def test_flat_film_mode_grows_at_the_linear_stability_rate(h0):
     factor = np.sum((state.h - h0) * mode) / amplitude
     # the 0.1% left is the grid's second-order Laplacian, (k dx)^2 / 12 = 8e-4
     assert factor == pytest.approx((1 - sigma * dt) ** -steps, rel=2e-3)
+
+
+def test_imperfect_substrate_reaches_the_model():
+    from filmflow.config import Config
+    from filmflow.coupling import ResolutionWarning, build_model
+
+    base = {"substrate": {"period": 25e-6, "rows": 4, "edge_width": 5e-6},
+            "domain": {"half_width": 60e-6, "cells": 96},
+            "elastomer": {"radius": 0.28e-3}, "load": {"force": 3.7e-4},
+            "wetting": {"enabled": True, "precursor": 50e-9}}
+    with pytest.warns(ResolutionWarning):
+        perfect = build_model(Config.from_dict(base))
+    cfg = Config.from_dict(base).updated({"substrate": {"jitter_height": 0.2e-6, "seed": 7},
+                                          "wetting": {"contact_angle_jitter": 5.0}})
+    with pytest.warns(ResolutionWarning):
+        model = build_model(cfg)
+    # 16 pillars of heights 1 um +- 0.2 um: the tallest is above 1 um, and no longer symmetric
+    assert 1e-6 < model.topography.max() <= 1.2e-6 and perfect.topography.max() == pytest.approx(1e-6)
+    assert not np.allclose(model.topography, model.topography[::-1, :])
+    w = model.disjoining.adhesion_energy
+    theta = np.degrees(np.arccos(1 - w / 0.022))
+    assert theta.std() == pytest.approx(5.0, rel=0.05) and theta.mean() == pytest.approx(30.0, abs=1.0)
