@@ -102,11 +102,11 @@ def defect_field(X, Y, background, defect_energy, radius, edge_width, centre=(0.
 
 
 def contact_angle_field(X, Y, mean, jitter, correlation, seed=0):
-    """A smooth random contact-angle field (deg) on the grid ``X, Y`` (m): ``mean`` plus a zero-mean
-    Gaussian random field of standard deviation ``jitter`` (deg; both exact over the grid) and
-    Gaussian correlation
-    ``exp(-|dr|^2 / correlation^2)`` (m), seeded; made by filtering white noise with FFT
-    (periodic over the grid), clipped into [1, 179] deg."""
+    """A smooth random contact-angle field (deg) on the grid ``X, Y`` (m): ``mean`` plus a
+    zero-mean Gaussian random field of standard deviation ``jitter`` (deg; mean and standard
+    deviation exact over the grid) with Gaussian correlation ``exp(-|dr|^2 / correlation^2)``
+    (m), seeded; made by filtering white noise with FFT (periodic over the grid), clipped into
+    [1, 179] deg."""
     if jitter == 0:
         return np.full(np.shape(X), float(mean))
     dx = X[1, 0] - X[0, 0]
