@@ -153,3 +153,15 @@ def test_demo_runs_in_two_minutes_with_figures(tmp_path):
     assert time.perf_counter() - start < 120
     for name in ("profiles.png", "h_center.png", "h_map.png"):
         assert (tmp_path / name).exists()
+
+
+def test_paper_bad_input_exits_2_before_any_work(capsys, tmp_path):
+    assert main(["paper", "--figure", "7", "--out", str(tmp_path / "p"), "--jobs", "0"]) == 2
+    assert "--jobs must be >= 1, got 0" in capsys.readouterr().err
+    (tmp_path / "file").write_text("")
+    assert main(["paper", "--figure", "5", "--out", str(tmp_path / "file"), "--quick"]) == 2
+    assert "is not a directory" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:
+        main(["paper", "--figure", "6", "--out", str(tmp_path / "p")])
+    assert exit_info.value.code == 2
+    assert not (tmp_path / "p").exists()
