@@ -8,8 +8,30 @@ than ``growth`` times the Krylov iterations of the first solve after the last bu
 ``slack``), or after ``max_reuse`` uses.
 """
 
+import numpy as np
 import pyamg
 from fipy.solvers.scipy.preconditioners.scipyPreconditioner import ScipyPreconditioner
+
+
+# Seed of numpy's legacy global generator while a hierarchy is built (see _seeded).
+AMG_SEED = 20201
+
+
+def _seeded(build, *args, **kwargs):
+    """``build(*args, **kwargs)`` with numpy's legacy global random state seeded, then restored.
+
+    pyamg estimates the spectral radius for its smoothed prolongation by Arnoldi/Lanczos from a
+    ``np.random.rand`` start vector, so an unseeded build gives a slightly different hierarchy
+    in every process and runs were not reproducible (same initial state, different last bits
+    after one step, then different accepted steps). Seeding makes them reproducible; restoring
+    the state leaves the caller's random numbers alone.
+    """
+    state = np.random.get_state()
+    np.random.seed(AMG_SEED)
+    try:
+        return build(*args, **kwargs)
+    finally:
+        np.random.set_state(state)
 
 
 class ReusedAMGPreconditioner(ScipyPreconditioner):
@@ -38,7 +60,7 @@ class ReusedAMGPreconditioner(ScipyPreconditioner):
                  or self.hierarchy.levels[0].A.shape != matrix.shape)
         if stale:
             # copy: FiPy reassembles its matrix in place, which would corrupt the finest level
-            self.hierarchy = pyamg.smoothed_aggregation_solver(matrix.tocsr(copy=True), **self.amg_options)
+            self.hierarchy = _seeded(pyamg.smoothed_aggregation_solver, matrix.tocsr(copy=True), **self.amg_options)
             self.builds += 1
             self._since_build = 0
             self._baseline = None

@@ -122,3 +122,22 @@ def test_short_steps_change_the_film_in_proportion_to_dt(hertz_step):
         drops.append(center_value(model.grid, state.h) - center_value(model.grid, result.state.h))
     assert drops[0] > 0
     assert drops[1] / drops[0] == pytest.approx(10.0, rel=0.01)
+
+
+def test_a_step_is_bitwise_reproducible_between_processes():
+    """pyamg draws a random start vector for its spectral-radius estimate; filmflow.amg seeds it
+    (before, the same step gave different last bits in every process)."""
+    import subprocess
+    import sys
+
+    script = (
+        "import hashlib, warnings\n"
+        "warnings.simplefilter('ignore')\n"
+        "from filmflow.paper import small_flat_case\n"
+        "from filmflow.coupling import build_model\n"
+        "m = build_model(small_flat_case(32))\n"
+        "r = m.step(m.initial_state(), 1e-3)\n"
+        "print(r.converged, hashlib.sha256(r.state.h.tobytes()).hexdigest())\n")
+    outputs = {subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout
+               for _ in range(2)}
+    assert len(outputs) == 1 and outputs.pop().startswith("True")
