@@ -97,6 +97,14 @@ def _coerce(section, f, value):
     return value
 
 
+def _spreading_energy(adhesion_energy, surface_tension, contact_angle):
+    """``adhesion_energy`` if set (> 0), else ``gamma_L (1 - cos theta)`` (J/m^2). Written here
+    rather than imported from filmflow.wetting, which loads the elastic operators."""
+    if adhesion_energy > 0:
+        return adhesion_energy
+    return surface_tension * (1.0 - math.cos(math.radians(contact_angle)))
+
+
 class _Section:
     """Validation shared by the section dataclasses: type and range of every field from its
     metadata, then the section's own ``_check`` (relations between its keys)."""
@@ -279,9 +287,7 @@ class WettingConfig(_Section):
     @property
     def spreading_energy(self):
         """``W`` (J/m^2): ``adhesion_energy`` if set, else ``gamma_L (1 - cos theta)``."""
-        if self.adhesion_energy > 0:
-            return self.adhesion_energy
-        return self.surface_tension * (1.0 - math.cos(math.radians(self.contact_angle)))
+        return _spreading_energy(self.adhesion_energy, self.surface_tension, self.contact_angle)
 
     def _check(self):
         n, m = self.exponents
@@ -307,9 +313,7 @@ class DefectConfig(_Section):
 
     def spreading_energy(self, surface_tension):
         """``W_d`` (J/m^2) on the defect."""
-        if self.adhesion_energy > 0:
-            return self.adhesion_energy
-        return surface_tension * (1.0 - math.cos(math.radians(self.contact_angle)))
+        return _spreading_energy(self.adhesion_energy, surface_tension, self.contact_angle)
 
 
 SECTIONS = {cls.name: cls for cls in (ElastomerConfig, LiquidConfig, SubstrateConfig, LoadConfig, DomainConfig,

@@ -38,8 +38,9 @@ def dry_threshold(config):
     ``h* (n/m)^(1/(n-m))`` with wetting, else 0 (no dry region without a disjoining pressure)."""
     if not config.wetting.enabled:
         return 0.0
-    n, m = config.wetting.exponents
-    return config.wetting.precursor * (n / m) ** (1 / (n - m))
+    from .wetting import spinodal_thickness
+
+    return spinodal_thickness(config.wetting.precursor, *config.wetting.exponents)
 
 
 def integral(grid, a):

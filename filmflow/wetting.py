@@ -22,6 +22,11 @@ def spreading_energy(contact_angle, surface_tension):
     return _checks.positive("surface_tension", surface_tension) * (1 - math.cos(math.radians(contact_angle)))
 
 
+def spinodal_thickness(precursor, n, m):
+    """``h* (n/m)^(1/(n-m))`` (m): where ``dPi/dh`` changes sign (1.5 h* for n, m = 3, 2)."""
+    return precursor * (n / m) ** (1 / (n - m))
+
+
 @dataclass(frozen=True, eq=False)
 class DisjoiningPressure:
     """``Pi(h)`` (Pa) for spreading energy ``W`` (J/m^2), precursor ``h*`` (m), exponents n > m > 1.
@@ -46,17 +51,6 @@ class DisjoiningPressure:
         if not self.n > self.m > 1:
             raise ValueError(f"exponents (n, m) = ({self.n!r}, {self.m!r}) not allowed: need n > m > 1")
 
-    @classmethod
-    def from_config(cls, wetting):
-        """From a ``[wetting]`` section (:class:`filmflow.config.WettingConfig`)."""
-        n, m = wetting.exponents
-        return cls(wetting.spreading_energy, wetting.precursor, float(n), float(m))
-
-    def process_zone(self, contact_modulus):
-        """Length (m) of the zone where Pi acts at a contact line, ``E* h*^2 / W`` (MODEL.md
-        section 5; the smallest over a W field): the grid must put a couple of cells across it."""
-        return contact_modulus * self.precursor**2 / float(np.max(self.adhesion_energy))
-
     @property
     def amplitude(self):
         """``B = (n - 1)(m - 1) W / ((n - m) h*)`` (Pa)."""
@@ -78,7 +72,7 @@ class DisjoiningPressure:
     def spinodal_thickness(self):
         """Thickness where ``dPi/dh = 0``, ``h* (n/m)^(1/(n-m))`` (m): thicker films have
         ``dPi/dh > 0`` and are unstable to long waves (see :meth:`growth_rate`)."""
-        return self.precursor * (self.n / self.m) ** (1 / (self.n - self.m))
+        return spinodal_thickness(self.precursor, self.n, self.m)
 
     def growth_rate(self, k, thickness, viscosity, contact_modulus):
         """Linear growth rate (1/s) of a mode of wavenumber k (rad/m) on a flat film of
