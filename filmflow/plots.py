@@ -24,6 +24,22 @@ def _pyplot():
     return matplotlib, plt
 
 
+def _save(fig, path, tight=True):
+    """Write ``fig`` to ``path`` (PNG), close it, return ``[path]``."""
+    import matplotlib.pyplot as plt
+
+    if tight:
+        fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+def _snapshots_by_step(run_dir):
+    """``{step: path}`` of a run's snapshots (the step is the diagnostics row index)."""
+    return {int(p.stem.split("_")[1]): p for p in list_snapshots(run_dir)}
+
+
 def _summary(run_dir):
     return json.loads((pathlib.Path(run_dir) / "summary.json").read_text())
 
@@ -50,7 +66,7 @@ def _snapshot_at_radius(run_dir, radius):
     hits = np.flatnonzero(d["r_cl_axis"] >= radius)
     if hits.size == 0:
         return None
-    by_step = {int(p.stem.split("_")[1]): p for p in list_snapshots(run_dir)}
+    by_step = _snapshots_by_step(run_dir)
     later = [k for k in sorted(by_step) if k >= hits[0]]
     return read_snapshot(by_step[later[0]]) if later else None
 
@@ -85,10 +101,7 @@ def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS):
                 ax.set_title(f"$r_{{cl}}/h_p$ = {level}")
     if mesh is not None:
         fig.colorbar(mesh, ax=axes, label="h (m)", shrink=0.8)
-    path = out_dir / "figure5.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return [path]
+    return _save(fig, out_dir / "figure5.png", tight=False)
 
 
 def figure7(out_dir, names):
@@ -114,22 +127,19 @@ def figure7(out_dir, names):
     ax_b.set_xlabel("$t - t_{nuc}$ (s)")
     ax_b.set_ylabel(r"$\sqrt{A}$ (um): spot from the defect solid, all dry dotted")
     ax_b.legend(fontsize=8)
-    fig.tight_layout()
-    path = out_dir / "figure7.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return [path]
+    return _save(fig, out_dir / "figure7.png")
 
 
 def before_nucleation(run_dir):
-    """The last snapshot before the dry spot appears (t < t_nuc), or the last one if it never does."""
-    summary = _summary(run_dir)
-    paths = list_snapshots(run_dir)
-    snaps = [read_snapshot(p) for p in paths]
-    if summary.get("t_nuc") is None:
-        return snaps[-1]
-    before = [s for s in snaps if s["time"] < summary["t_nuc"]]
-    return before[-1] if before else snaps[0]
+    """The last snapshot before the dry spot appears (t < t_nuc), or the last one if it never
+    does; found from the diagnostics times, so only that snapshot is read."""
+    t_nuc = _summary(run_dir).get("t_nuc")
+    by_step = _snapshots_by_step(run_dir)
+    steps = sorted(by_step)
+    if t_nuc is not None:
+        times = read_diagnostics(run_dir)["time"]
+        steps = [k for k in steps if times[k] < t_nuc] or steps[:1]
+    return read_snapshot(by_step[steps[-1]])
 
 
 def figure8(out_dir, names):
@@ -147,11 +157,7 @@ def figure8(out_dir, names):
     ax_p.set_ylabel("$p_f$(x, 0) (kPa)")
     ax_p.set_xlabel("x (um)")
     ax_h.legend(fontsize=7)
-    fig.tight_layout()
-    path = out_dir / "figure8.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return [path]
+    return _save(fig, out_dir / "figure8.png")
 
 
 FIGURES = {5: figure5, 7: figure7, 8: figure8}
