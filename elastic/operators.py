@@ -241,19 +241,21 @@ class FreeHalfSpace(_SurfaceOperator):
         self._preconditioner = None
         self.last_iterations = 0
 
-    def _convolve(self, q, kernel_hat):
+    def _convolve(self, q_hat, kernel_hat):
         nx, ny = self.shape
-        return self._irfft(self._rfft(q, s=self.padded_shape) * kernel_hat, self.padded_shape)[:nx, :ny]
+        return self._irfft(q_hat * kernel_hat, self.padded_shape)[:nx, :ny]
 
     def displacement(self, traction):
         """Normal surface displacement (m) under the normal ``traction`` (Pa)."""
-        return self._convolve(self._field("traction", traction), self._kernel)
+        q = self._field("traction", traction)
+        return self._convolve(self._rfft(q, s=self.padded_shape), self._kernel)
 
     def tangential_displacement(self, traction):
         """In-plane displacement ``(ux, uy)`` (m): ``u = -(1 - 2nu)(1 + nu)/(2 pi E) int q (r - r')/|r - r'|^2 dA'``
         (points move towards the load; zero for nu = 1/2)."""
-        q = self._field("traction", traction)
-        return tuple(self._convolve(q, kern) for kern in self._tangential_kernels)
+        # one forward transform serves both components
+        q_hat = self._rfft(self._field("traction", traction), s=self.padded_shape)
+        return tuple(self._convolve(q_hat, kern) for kern in self._tangential_kernels)
 
     def traction(self, displacement, rtol=1e-10, maxiter=500, x0=None):
         """Traction (Pa) on the grid whose displacement is ``displacement`` (m) on the grid.
@@ -263,33 +265,137 @@ class FreeHalfSpace(_SurfaceOperator):
         The iteration count is left in ``last_iterations``. Raises ``RuntimeError`` if the
         relative residual does not reach ``rtol`` within ``maxiter`` iterations.
         """
-        w = self._field("displacement", displacement)
-        n = w.size
         if self._preconditioner is None:
             stiff = PeriodicHalfSpace(self.shape, self.lengths, self.young, self.poisson).stiffness_symbol
             # the uniform mode gets the stiffness of the longest wave in the box
             stiff[0, 0] = self.contact_modulus * math.pi / max(self.lengths)
             self._preconditioner = stiff
-        shape = self.shape
-
-        def matvec(v):
-            return self.displacement(v.reshape(shape)).ravel()
 
         def precondition(v):
-            return self._irfft(self._rfft(v.reshape(shape)) * self._preconditioner, shape).ravel()
+            return self._irfft(self._rfft(v) * self._preconditioner, self.shape)
 
-        A = scipy.sparse.linalg.LinearOperator((n, n), matvec=matvec, dtype=np.float64)
-        M = scipy.sparse.linalg.LinearOperator((n, n), matvec=precondition, dtype=np.float64)
-        count = [0]
+        return _conjugate_gradients(self, displacement, precondition, rtol, maxiter, x0)
 
-        def callback(_):
-            count[0] += 1
 
-        x0 = None if x0 is None else self._field("x0", x0).ravel()
-        q, info = scipy.sparse.linalg.cg(A, w.ravel(), x0=x0, rtol=rtol, atol=0.0,
-                                         maxiter=maxiter, M=M, callback=callback)
-        self.last_iterations = count[0]
-        if info != 0:
-            raise RuntimeError(f"FreeHalfSpace.traction: conjugate gradients did not reach "
-                               f"rtol={rtol} in maxiter={maxiter} iterations")
-        return q.reshape(shape)
+def _conjugate_gradients(op, displacement, precondition, rtol, maxiter, x0):
+    """Solve ``op.displacement(q) = displacement`` for q by preconditioned CG (see
+    ``FreeHalfSpace.traction``); ``precondition`` maps a grid field to a grid field."""
+    w = op._field("displacement", displacement)
+    n, shape = w.size, op.shape
+    A = scipy.sparse.linalg.LinearOperator(
+        (n, n), matvec=lambda v: op.displacement(v.reshape(shape)).ravel(), dtype=np.float64)
+    M = scipy.sparse.linalg.LinearOperator(
+        (n, n), matvec=lambda v: precondition(v.reshape(shape)).ravel(), dtype=np.float64)
+    count = [0]
+
+    def callback(_):
+        count[0] += 1
+
+    x0 = None if x0 is None else op._field("x0", x0).ravel()
+    q, info = scipy.sparse.linalg.cg(A, w.ravel(), x0=x0, rtol=rtol, atol=0.0,
+                                     maxiter=maxiter, M=M, callback=callback)
+    op.last_iterations = count[0]
+    if info != 0:
+        raise RuntimeError(f"{type(op).__name__}.traction: conjugate gradients did not reach "
+                           f"rtol={rtol} in maxiter={maxiter} iterations")
+    return q.reshape(shape)
+
+
+class MirroredFreeHalfSpace(_SurfaceOperator):
+    """The free half-space of ``FreeHalfSpace`` for a traction even about x = 0 and y = 0,
+    computed on the quarter [0, Lx] x [0, Ly] only (cell centres at ((i + 1/2) dx, (j + 1/2) dy)).
+
+    ``shape`` (nx, ny) and ``lengths`` (Lx, Ly) in m are the quarter's; the full body sees
+    the mirror-unfolded traction on [-Lx, Lx] x [-Ly, Ly], 2nx by 2ny cells. On the quarter
+    the convolution with the even Love kernel K is Toeplitz plus Hankel,
+    ``w_i = sum_j [K(x_i - x_j) + K(x_i + x_j)] q_j`` per axis, and is diagonalised by the
+    DCT-II on the quarter zero-padded to 2n cells (symmetric convolution, Martucci, IEEE
+    Trans. Signal Process. 42, 1038 (1994)): ``w = IDCT-II[DCT-II(q) H]`` cropped to the
+    quarter, with ``H = DCT-I of K at distances m dx, m = 0..2n`` (the DFT of the kernel
+    wrapped on the 4n padded grid of the unfolded field, its first 2n frequencies). The
+    zero padding keeps the mirror images about x = 2Lx out of reach. The tangential
+    kernels are odd along their own axis: DST-I there, DCT-II in, IDST-II out, so ux is
+    odd in x and even in y, uy the reverse. Equal to unfold + FreeHalfSpace + fold to
+    rounding, at a quarter of the transform size.
+    """
+
+    def __init__(self, shape, lengths, young, poisson, workers=None):
+        super().__init__(shape, lengths, young, poisson, workers)
+        nx, ny = self.shape
+        dx, dy = self.spacing
+        self.full_shape = (2 * nx, 2 * ny)
+        self.full_lengths = (2 * self.lengths[0], 2 * self.lengths[1])
+        self.padded_shape = mx, my = (2 * nx, 2 * ny)
+        # kernel at cell distances 0..2n per axis (2n is the DCT-I end point)
+        x, y = np.meshgrid(np.arange(mx + 1) * dx, np.arange(my + 1) * dy, indexing="ij")
+        self._kernel = self._transform(love_influence(x, y, dx, dy, self.contact_modulus), (1, 1))[:mx, :my]
+        c = -self._tangential_factor / (2 * np.pi)
+        kx = c * _corner_sum(_radial_antiderivative, x, y, dx, dy)
+        ky = c * _corner_sum(_radial_antiderivative, y.T, x.T, dy, dx).T
+        # odd kernels: only the interior distances 1..2n-1 enter the DST-I; frequencies 1..2n-1
+        self._tangential_kernels = (self._transform(kx[1:mx, :], (-1, 1))[:, :my],
+                                    self._transform(ky[:, 1:my], (1, -1))[:mx, :])
+        self._preconditioner = None
+        self.last_iterations = 0
+
+    def _transform(self, a, kinds, inverse=False, crop=None):
+        """Separable transform along axes 0 and 1: kind 1 / -1 = DCT-I / DST-I (forward);
+        2 / -2 = DCT-II / DST-II, inverse if ``inverse``. ``crop`` truncates each axis after
+        its own inverse transform (the quarter of the padded result)."""
+        axes = (1, 0) if inverse else (0, 1)
+        for axis in axes:
+            kind = kinds[axis]
+            f = (scipy.fft.idct if kind > 0 else scipy.fft.idst) if inverse else \
+                (scipy.fft.dct if kind > 0 else scipy.fft.dst)
+            a = f(a, type=abs(kind), axis=axis, workers=self.workers)
+            if crop is not None:
+                a = a[:crop[0]] if axis == 0 else a[:, :crop[1]]
+        return a
+
+    def _spectrum(self, q):
+        """DCT-II of the traction zero-padded to the 2n-by-2n grid."""
+        mx, my = self.padded_shape
+        a = scipy.fft.dct(q, type=2, n=mx, axis=0, workers=self.workers)
+        return scipy.fft.dct(a, type=2, n=my, axis=1, workers=self.workers)
+
+    def displacement(self, traction):
+        """Normal surface displacement (m) on the quarter under the even normal ``traction`` (Pa)."""
+        q_hat = self._spectrum(self._field("traction", traction))
+        return self._transform(q_hat * self._kernel, (2, 2), inverse=True, crop=self.shape)
+
+    def tangential_displacement(self, traction):
+        """In-plane displacement ``(ux, uy)`` (m) on the quarter, ux odd about x = 0 and uy odd
+        about y = 0 (``FreeHalfSpace.tangential_displacement`` of the unfolded traction)."""
+        q_hat = self._spectrum(self._field("traction", traction))
+        hx, hy = self._tangential_kernels
+        # DST-II coefficient k holds frequency k + 1; the top frequency 2n carries nothing
+        zx = np.zeros_like(q_hat)
+        zx[:-1] = q_hat[1:] * hx
+        zy = np.zeros_like(q_hat)
+        zy[:, :-1] = q_hat[:, 1:] * hy
+        return (self._transform(zx, (-2, 2), inverse=True, crop=self.shape),
+                self._transform(zy, (2, -2), inverse=True, crop=self.shape))
+
+    def traction(self, displacement, rtol=1e-10, maxiter=500, x0=None):
+        """Traction (Pa) on the quarter whose displacement is ``displacement`` (m) there.
+
+        Conjugate gradients as ``FreeHalfSpace.traction``, preconditioned by the periodic
+        stiffness ``E* |k| / 2`` of the unfolded 2nx-by-2ny square, which for even fields is
+        diagonal in the unpadded DCT-II of the quarter (|k| = pi sqrt((i/Lx)^2 + (j/Ly)^2)):
+        in exact arithmetic the iterates are those of the unfolded solve (in floating point
+        the two agree to the CG tolerance). ``last_iterations`` as there.
+        """
+        return _conjugate_gradients(self, displacement, self.precondition, rtol, maxiter, x0)
+
+    def precondition(self, residual):
+        """The CG preconditioner of ``traction`` applied to a displacement ``residual`` (m):
+        the periodic stiffness ``E* |k| / 2`` (Pa) of the unfolded square, the uniform mode
+        at ``E* pi / max(2 Lx, 2 Ly)`` as in ``FreeHalfSpace``."""
+        if self._preconditioner is None:
+            kx = np.pi * np.arange(self.shape[0]) / self.lengths[0]
+            ky = np.pi * np.arange(self.shape[1]) / self.lengths[1]
+            stiff = 0.5 * self.contact_modulus * np.hypot(kx[:, None], ky[None, :])
+            stiff[0, 0] = self.contact_modulus * math.pi / max(self.full_lengths)
+            self._preconditioner = stiff
+        kinds = (2, 2)
+        return self._transform(self._transform(residual, kinds) * self._preconditioner, kinds, inverse=True)
