@@ -97,6 +97,9 @@ def test_tangential_parity_and_direction():
 @pytest.mark.parametrize("shape, lengths", [((16, 12), (L, 0.6 * L)), ((15, 21), (L, 1.3 * L)),
                                             ((32, 32), (L, L))])
 def test_traction_equals_unfolded_solve(shape, lengths):
+    # same operator and same preconditioner, so the same CG iterates in exact arithmetic; in
+    # floating point the two agree to the CG accuracy (rtol times the condition number, ~1e-13
+    # on these small grids; ~1e-10 at 640^2 quarters, where round-off grows ~5x per iteration)
     mirrored, full = pair(shape, lengths)
     q = np.random.default_rng(5).normal(size=shape)
     w = mirrored.displacement(q)
