@@ -48,10 +48,10 @@ class _Recorder:
         self.initial = self.model.initial_state()
         return self.initial
 
-    def step(self, state, dt):
+    def step(self, state, dt, guess=None):
         before = self.counter[0]
         t0 = _time.perf_counter()
-        result = self.model.step(state, dt)
+        result = self.model.step(state, dt, guess)
         wall = _time.perf_counter() - t0
         finite = all(np.isfinite(a).all() for a in (result.state.h, result.state.q))
         if result.converged and finite:
@@ -61,20 +61,21 @@ class _Recorder:
         return result
 
 
+class _LinearCount:
+    """``count[0]``: the FiPy-assembled film solves' GMRES iterations of ``model`` so far."""
+
+    def __init__(self, model):
+        self.scheme = None if model.rigid else model.scheme
+
+    def __getitem__(self, index):
+        if self.scheme is None:
+            return 0
+        return self.scheme.linear_iterations
+
+
 def _count_linear(model):
-    """Count the FiPy GMRES iterations of ``model``'s increment solves (wraps the instance)."""
-    counter = [0]
-    if model.rigid:
-        return counter
-    solve = model._solve_increment
-
-    def counted(rhs):
-        dh = solve(rhs)
-        counter[0] += int(model.linear_solver.convergence.iterations)
-        return dh
-
-    model._solve_increment = counted
-    return counter
+    """Count the GMRES iterations of ``model``'s increment solves."""
+    return _LinearCount(model)
 
 
 def _with_tolerance(config, tolerance):

@@ -230,8 +230,12 @@ class TimeConfig(_Section):
     start: str = _param("hertz", "", "initial state: undeformed sphere or Hertz contact with a uniform film",
                         choices=("undeformed", "hertz"))
     dt_initial: float = _param(1e-6, "s", "first time step", low=0)
-    dt_min: float = _param(1e-12, "s", "smallest step before the run stops with an error", low=0)
+    dt_min: float = _param(1e-10, "s", "smallest step before the run stops with an error", low=0)
     dt_max: float = _param(1.0, "s", "largest step", low=0)
+    tolerance: float = _param(1e-3, "", "local time-stepping error per step, relative to the film thickness "
+                              "(sets the step size)", low=0, high=1, high_open=True)
+    max_retries: int = _param(8, "", "retries of one step (each half as long) before the run stops with an "
+                              "error", low=1, low_open=False)
     stop_at_edge: bool = _param(False, "", "end the run when the dry spot reaches the contact-spot edge "
                                 "(wetting enabled)")
 
@@ -260,7 +264,7 @@ class SolverConfig(_Section):
     max_iterations: int = _param(60, "", "fixed-point iterations before the step is rejected", low=1,
                                  low_open=False)
     anderson_depth: int = _param(20, "", "Anderson mixing depth (0 = plain fixed point)", low=0, low_open=False)
-    linear_tolerance: float = _param(1e-10, "", "relative tolerance of the linear solves", low=0, high=1,
+    linear_tolerance: float = _param(1e-2, "", "relative tolerance of the film increment's GMRES (a defect correction: loose is enough)", low=0, high=1,
                                      high_open=True)
 
 

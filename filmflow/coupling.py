@@ -1,229 +1,117 @@
-"""One implicit time step of the coupled film-elastomer system.
+"""The coupled film-elastomer model: its equations (filmflow.equations) and the scheme that
+advances them by one implicit step (filmflow.fixedpoint), assembled from a configuration.
 
 Film (paper eq 2, substrate at rest)::
 
     dh/dt + div( h v_e / 2 - h^3/(12 eta) grad p_f ) = 0,     p_f = 0 on the open boundary
 
-Elastomer (quasi-static, MODEL.md section 4): the film thickness fixes the elastomer surface,
-``w = h - g0 - D`` with ``g0 = r^2/(2R) - z_topo``, and the traction on it is
-``q = K w`` (K the stiffness, the inverse of the surface compliance of ``elastic``);
-``p_f = q - Pi(h)``; the apex height D is the unknown that carries the load,
-``integral q dA = F``.
-
-Time stepping is backward Euler in h. The nonlinear step is a sequential fixed point
-(film, then elastomer), written as a defect correction: with the residual
-``R(h) = (h - h_n)/dt - div(M grad p_f(h)) + div(h v_e/2)`` of the current iterate, FiPy
-solves the increment
-
-    dh/dt - div(M c grad dh) + div(M grad(b lap dh)) = -R(h_j)
-
-where ``c - b lap`` (``c = max(a - Pi', a/10)``, ``s(k) = a + b k^2 >= E*|k|/2``) is a local
-approximation of the elastic stiffness: it carries the stiff local part of the coupling
-inside the film solve, and the nonlocal remainder is iterated, accelerated by Anderson
-mixing. At convergence the increment vanishes and the exact discrete equations hold.
-The rigid limit (``rigid = True``) has no elastomer: ``h = D + g0`` and only D evolves.
+Elastomer (quasi-static, docs/model.md section 4): ``h = g0 + D + w``, ``w = G q`` with
+``g0 = r^2/(2R) - z_topo``, ``q = p_f + Pi(h)``, and the apex height D carries the load,
+``integral q dA = F``. Time stepping is backward Euler; the nonlinear step is the sequential
+fixed point of filmflow.fixedpoint (the monolithic Newton reference, filmflow.monolithic,
+solves the same equations). The rigid limit (``rigid = True``) has no elastomer:
+``h = D + g0`` and only D evolves.
 """
 
 
 import warnings
 
 import numpy as np
-import fipy
 from threadpoolctl import threadpool_limits
-from fipy.solvers.scipy import LinearGMRESSolver
 
-import elastic
 from elastic import topography as topo
 
-from .amg import ReusedAMGPreconditioner
+from .equations import C_FLOOR, FilmEquations, mobility  # noqa: F401  (re-exported)
+from .fixedpoint import FixedPoint, RigidSecant
 from .grid import FilmGrid
-from .state import FilmState, StepResult
 from .wetting import DisjoiningPressure, adhesion_from_config
 
 
-# Smallest local stiffness of the increment operator, as a fraction of a = E* k0 / 4.
-C_FLOOR = 0.1
-
-
 class ResolutionWarning(UserWarning):
-    """A configuration the grid resolves poorly (see :meth:`filmflow.config.Config.warnings`)."""
-
-
-def mobility(h, viscosity):
-    """Film mobility ``M = h^3 / (12 eta)`` (m^3 / (Pa s))."""
-    return h**3 / (12.0 * viscosity)
-
-
-class Anderson:
-    """Anderson mixing (type II) of a fixed-point map x -> x + f(x) over ``depth`` iterates."""
-
-    def __init__(self, depth):
-        self.depth = depth
-        self.xs, self.fs = [], []
-
-    def __call__(self, x, f):
-        shape = x.shape
-        x, f = x.ravel(), f.ravel()
-        self.xs.append(x.copy())
-        self.fs.append(f.copy())
-        if len(self.xs) > self.depth + 1:
-            self.xs.pop(0)
-            self.fs.pop(0)
-        if len(self.xs) < 2:
-            return (x + f).reshape(shape)
-        dX = np.stack([a - b for a, b in zip(self.xs[1:], self.xs[:-1])], axis=1)
-        dF = np.stack([a - b for a, b in zip(self.fs[1:], self.fs[:-1])], axis=1)
-        gamma, *_ = np.linalg.lstsq(dF, f, rcond=None)
-        return (x + f - (dX + dF) @ gamma).reshape(shape)
+    """A configuration the grid resolves poorly (see filmflow.config.Config.warnings)."""
 
 
 class CoupledFilm:
-    """The coupled model on a :class:`FilmGrid`; ``step(state, dt)`` advances it.
+    """The coupled model on a FilmGrid; ``step(state, dt, guess=None)`` advances it.
 
     Parameters (SI): ``young`` E (Pa), ``poisson``, ``sphere_radius`` R (m), ``viscosity``
     eta (Pa s), ``force`` F (N), ``topography`` z_topo on the grid (m), ``operator``
     "free" | "periodic", ``rigid`` (no elastomer deformation), ``surface_velocity`` (keep
     the tangential elastomer velocity term), ``tolerance`` (fixed point: RMS over cells of
-    ``R dt / h`` and of ``dh / h``),
-    ``max_iterations``, ``anderson_depth``, ``linear_tolerance``, ``disjoining`` (a
-    :class:`filmflow.wetting.DisjoiningPressure`, or None for a fully wetting liquid).
+    ``R dt / h`` and of ``dh / h``), ``max_iterations``, ``anderson_depth``,
+    ``linear_tolerance`` (relative, of the film increment's GMRES), ``disjoining`` (a
+    filmflow.wetting.DisjoiningPressure, or None for a fully wetting liquid).
+    ``equations`` (filmflow.equations.FilmEquations) holds the physics, ``scheme`` the solver.
     """
 
     def __init__(self, grid, young, poisson, sphere_radius, viscosity, force, topography=None,
                  operator="free", rigid=False, surface_velocity=True, tolerance=1e-6,
-                 max_iterations=60, anderson_depth=20, linear_tolerance=1e-10, disjoining=None):
-        self.grid = grid
-        self.young, self.poisson = young, poisson
-        self.contact_modulus = elastic.contact_modulus(young, poisson)
-        self.sphere_radius = sphere_radius
-        self.viscosity = viscosity
-        self.force = force
-        self.rigid = rigid
+                 max_iterations=60, anderson_depth=20, linear_tolerance=1e-2, disjoining=None):
+        self.equations = FilmEquations(grid, young, poisson, sphere_radius, viscosity, force, topography,
+                                       operator=operator, rigid=rigid, surface_velocity=surface_velocity,
+                                       disjoining=disjoining)
         self.tolerance = tolerance
         self.max_iterations = max_iterations
-        self.anderson_depth = anderson_depth
-        self.disjoining = disjoining
-        self.topography = np.zeros(grid.shape) if topography is None else np.asarray(topography, float)
-        self.g0 = (grid.X**2 + grid.Y**2) / (2 * sphere_radius) - self.topography
-        self.operator_name = operator
-        if not rigid:
-            ops = {"free": elastic.FreeHalfSpace, "periodic": elastic.PeriodicHalfSpace}
-            if operator not in ops:
-                raise ValueError(f"elastomer.operator must be 'free' or 'periodic', got {operator!r}")
-            self.operator = ops[operator](grid.full_shape, grid.full_lengths, young, poisson)
-            self.surface_velocity = surface_velocity and poisson < 0.5
-            if operator == "free":
-                self._unit_traction = self.operator.traction(np.ones(grid.full_shape))
-                self._unit_load = self._unit_traction.sum() * grid.cell_area
-            # local stiffness s(k) = (E*/4)(k0 + k^2/k0) >= E*|k|/2 (equal at k0). k0 = pi/(2 dx),
-            # half the grid's Nyquist wavenumber, measured best of pi/(8..1 dx): 21 iterations per
-            # step at 64 and 128 cells, 32 at 256 (pi/(4 dx): 27, 45, > 120)
-            k0 = np.pi / (2 * grid.dx)
-            self.stiffness_a = self.contact_modulus * k0 / 4
-            self.stiffness_b = self.contact_modulus / (4 * k0)
-        self._q_guess = None
-        # the thick outer film turns traction errors into large flux errors (M ~ h^3): solve
-        # the free-surface traction far below the fixed-point tolerance, or the map is noisy
-        self.traction_rtol = 1e-13
-        self._build_fipy(linear_tolerance)
-
-    # ---------------------------------------------------------------- FiPy pieces
-    def _build_fipy(self, linear_tolerance):
-        mesh = self.grid.mesh
-        self.precon = ReusedAMGPreconditioner()
-        self.linear_solver = LinearGMRESSolver(tolerance=linear_tolerance, iterations=400,
-                                               precon=self.precon)
-        # film pressure with the ambient value on the open boundary: the explicit flux
-        self._p = fipy.CellVariable(mesh=mesh, name="p_f")
-        self._p.constrain(0.0, self.grid.open_faces)
-        self._h = fipy.CellVariable(mesh=mesh, name="h")
-        self._mobility_faces = mobility(self._h.faceValue, self.viscosity)
-        self._pressure_flux_div = (self._mobility_faces * self._p.faceGrad).divergence
-        # increment equation (see module docstring)
-        self._dh = fipy.CellVariable(mesh=mesh, name="dh")
-        self._dh.constrain(0.0, self.grid.open_faces)
-        self._c = fipy.CellVariable(mesh=mesh, value=1.0)
-        self._rhs = fipy.CellVariable(mesh=mesh)
-        self._inv_dt = fipy.Variable(1.0)
-        M = self._mobility_faces
-        if self.rigid:
-            # rigid sphere: div(M grad phi) = 1, phi = 0 on the open boundary; p_f = (dD/dt) phi
-            self._phi = fipy.CellVariable(mesh=mesh, name="phi")
-            self._phi.constrain(0.0, self.grid.open_faces)
-            self._rigid_eq = fipy.DiffusionTerm(coeff=M, var=self._phi) == 1.0
+        if rigid:
+            self.scheme = RigidSecant(self.equations, tolerance, max_iterations)
         else:
-            b = self.stiffness_b
-            self._increment_eq = (fipy.ImplicitSourceTerm(coeff=self._inv_dt, var=self._dh)
-                                  == fipy.DiffusionTerm(coeff=M * self._c.faceValue, var=self._dh)
-                                  - fipy.DiffusionTerm(coeff=(M, b), var=self._dh)
-                                  - self._rhs)
+            self.scheme = FixedPoint(self.equations, tolerance, max_iterations, anderson_depth, linear_tolerance)
 
-    def _pressure_divergence(self, h, p):
-        """``div(M(h) grad p)`` on the cells (p = 0 on the open boundary), FiPy discretisation."""
-        self._h.setValue(self.grid.to_fipy(h))
-        self._p.setValue(self.grid.to_fipy(p))
-        return self.grid.from_fipy(self._pressure_flux_div.value)
+    # the equations' attributes, read by the driver, the diagnostics and the tests
+    grid = property(lambda self: self.equations.grid)
+    topography = property(lambda self: self.equations.topography)
+    g0 = property(lambda self: self.equations.g0)
+    force = property(lambda self: self.equations.force)
+    rigid = property(lambda self: self.equations.rigid)
+    disjoining = property(lambda self: self.equations.disjoining)
+    contact_modulus = property(lambda self: self.equations.contact_modulus)
+    sphere_radius = property(lambda self: self.equations.sphere_radius)
+    operator = property(lambda self: self.equations.operator)
+    operator_name = property(lambda self: self.equations.operator_name)
+    surface_velocity = property(lambda self: self.equations.surface_velocity)
+    viscosity = property(lambda self: self.equations.viscosity)
+    young = property(lambda self: self.equations.young)
+    poisson = property(lambda self: self.equations.poisson)
 
-    def _advection_divergence(self, h, u, u_old, dt):
-        """``div(h v_e / 2)`` with ``v_e = (u - u_old)/dt`` (zero normal velocity on mirror planes)."""
-        grid = self.grid
-        v = fipy.CellVariable(mesh=grid.mesh, rank=1,
-                              value=np.stack([grid.to_fipy((a - b) / dt) for a, b in zip(u, u_old)]))
-        vf = v.faceValue.value.copy()
-        if grid.mirror_faces is not None:
-            vf[0, grid.mesh.facesLeft.value] = 0.0
-            vf[1, grid.mesh.facesBottom.value] = 0.0
-        self._h.setValue(grid.to_fipy(h))
-        flux = fipy.FaceVariable(mesh=grid.mesh, rank=1, value=vf) * self._h.faceValue / 2
-        return grid.from_fipy(flux.divergence.value)
-
-    # ---------------------------------------------------------------- elastomer
     def elastic_response(self, h):
-        """Traction q (Pa), displacement w (m) and apex height D (m) for film thickness h.
-
-        ``w = h - g0 - D``, ``q = K w`` with ``integral q dA = F``: for the free half-space
-        ``q = K(h - g0) - D K(1)`` and D follows from the load; for the periodic one the mean
-        traction is ``F / area`` and D is the mean of ``h - g0`` (zero-mean w).
-        """
-        g = self.grid
-        full = g.unfold(h - self.g0)
-        if self.operator_name == "free":
-            qa = self.operator.traction(full, x0=self._q_guess, rtol=self.traction_rtol)
-            self._q_guess = qa
-            apex = (qa.sum() * g.cell_area - self.force) / self._unit_load
-            q = qa - apex * self._unit_traction
-        else:
-            mean = self.force / (g.full_lengths[0] * g.full_lengths[1])
-            apex = full.mean()
-            q = self.operator.traction(full, mean=mean)
-        return g.fold(q), g.fold(full - apex), float(apex)
+        """Traction q (Pa), displacement w (m) and apex height D (m) for film thickness h."""
+        return self.equations.elastic_response(h)
 
     def tangential_displacement(self, q):
         """In-plane elastomer displacement (ux, uy) on the grid from the traction q."""
-        g = self.grid
-        return tuple(g.fold(u) for u in self.operator.tangential_displacement(g.unfold(q)))
+        return self.equations.tangential_displacement(q)
 
-    def _disjoining(self, h):
-        if self.disjoining is None:
-            return 0.0, 0.0
-        return self.disjoining.pressure(h), self.disjoining.derivative(h)
+    def local_stiffness(self, dpi):
+        """See filmflow.equations.FilmEquations.local_stiffness."""
+        return self.equations.local_stiffness(dpi)
 
     def state_from_thickness(self, h, time):
         """The full state implied by a film thickness field (all other fields follow from h)."""
         if self.rigid:
             raise ValueError("a rigid sphere's state is set by its apex height, not a film field")
         q, w, apex = self.elastic_response(h)
-        pi, _ = self._disjoining(h)
-        return FilmState(time, h.copy(), q - pi, w, q, apex)
+        return self.equations.state(time, h.copy(), q, w, apex)
 
     # ---------------------------------------------------------------- initial states
     def undeformed_state(self, initial_gap):
-        """Undeformed sphere with its apex ``initial_gap`` (m) above the highest point of the substrate."""
-        apex = initial_gap + float(self.topography.max())
-        h = apex + self.g0
+        """The sphere's apex ``initial_gap`` (m) above the substrate's highest point, the load
+        carried by the squeeze pressure of that gap: ``p_f = F phi / Phi`` (the rigid-sphere
+        flow, filmflow.fixedpoint.RigidSecant) and, if deformable, ``h = g0 + D + G p_f``.
+
+        A consistent start: the film pressure of an undeformed sphere approaching at the
+        rate the load sets (prescribing the undeformed h instead would make the elastomer
+        carry the load as a flat punch, with its edge singularity at the domain boundary)."""
+        e = self.equations
+        apex = initial_gap + float(e.topography.max())
+        rigid = self.scheme if self.rigid else RigidSecant(e)
+        Phi, phi = rigid.flow(apex)
+        start = rigid.state(apex, self.force / Phi, 0.0, phi)
         if self.rigid:
-            return self._rigid_state(apex, 0.0, h, 0.0)
-        return self.state_from_thickness(h, 0.0)
+            return start
+        pi, _ = e.disjoining_pressure(start.h)
+        q = start.p + pi
+        h, w = e.thickness(q, apex)
+        return e.state(0.0, h, q, w, apex)
 
     def hertz_state(self, film_thickness):
         """Hertzian start: the elastomer already flattened by the load F (Hertz theory) over a
@@ -241,128 +129,14 @@ class CoupledFilm:
         return self.state_from_thickness(h, 0.0)
 
     # ---------------------------------------------------------------- the step
-    def step(self, state, dt):
-        """Advance ``state`` by one backward-Euler step of ``dt`` (s); see the module docstring."""
+    def step(self, state, dt, guess=None):
+        """Advance ``state`` by one backward-Euler step of ``dt`` (s); ``guess`` (a FilmState,
+        e.g. the step controller's predictor) starts the iteration. A pure function of its
+        arguments: no solver state is carried from one step to the next."""
         # one BLAS thread: the step's vector operations are small, and OpenBLAS threads
         # spin-waiting on a shared 2-core machine made them 5x slower (measured)
         with threadpool_limits(limits=1, user_api="blas"):
-            if self.rigid:
-                return self._rigid_step(state, dt)
-            return self._soft_step(state, dt)
-
-    def local_stiffness(self, dpi):
-        """The coefficient ``c = max(a - Pi'(h), C_FLOOR a)`` (Pa/m) of the increment operator.
-
-        ``a - Pi'`` follows the film's own stiffness where Pi is repulsive (pillar tops, dry
-        spots). Where the attractive Pi' exceeds a the film is unstable at the grid scale and
-        ``a - Pi'`` would make the increment operator indefinite: GMRES then ran to its
-        iteration limit in every fixed-point iteration (measured on a 33 mJ/m^2 defect). The
-        floor keeps it positive; the fixed point carries the rest, and the step size control
-        shortens steps whose growth it cannot follow.
-        """
-        return np.maximum(self.stiffness_a - np.broadcast_to(dpi, self.grid.shape), C_FLOOR * self.stiffness_a)
-
-    def _solve_increment(self, rhs):
-        """FiPy solve of ``dh/dt - div(M c grad dh) + div(M grad(b lap dh)) = -rhs``."""
-        g = self.grid
-        self._rhs.setValue(g.to_fipy(rhs))
-        self._dh.setValue(0.0)
-        self._increment_eq.solve(var=self._dh, solver=self.linear_solver)
-        self.precon.last_iterations = self.linear_solver.convergence.iterations
-        return g.from_fipy(self._dh.value)
-
-    def _residual(self, h, p, h_old, u_old, dt, q):
-        div_p = self._pressure_divergence(h, p)
-        r = (h - h_old) / dt - div_p
-        adv = 0.0
-        if self.surface_velocity:
-            adv = self._advection_divergence(h, self.tangential_displacement(q), u_old, dt)
-            r = r + adv
-        return r, div_p - adv
-
-    def _soft_step(self, state, dt):
-        g = self.grid
-        h_old = state.h
-        u_old = self.tangential_displacement(state.q) if self.surface_velocity else None
-        self._inv_dt.setValue(1.0 / dt)
-        mixer = Anderson(self.anderson_depth)
-        h = h_old.copy()
-        history = []
-        # errors relative to the local film thickness (RMS over cells): a norm relative to the
-        # mean thickness is dominated by the thick outer film and accepts a short step with the
-        # film unchanged; the max norm is set by a few corner cells that converge slowest
-        for it in range(1, self.max_iterations + 1):
-            q, w, apex = self.elastic_response(h)
-            pi, dpi = self._disjoining(h)
-            p = q - pi
-            r, net_div = self._residual(h, p, h_old, u_old, dt, q)
-            residual = float(np.sqrt(np.mean((r * dt / h) ** 2)))
-            self._c.setValue(g.to_fipy(self.local_stiffness(dpi)))
-            self._h.setValue(g.to_fipy(h))
-            dh = self._solve_increment(r)
-            change = float(np.sqrt(np.mean((dh / h) ** 2)))
-            history.append(max(residual, change))
-            if not np.isfinite(history[-1]):
-                return StepResult(state, dt, False, it, np.inf, history=history,
-                                  message="non-finite residual")
-            if residual < self.tolerance and change < self.tolerance:
-                new = FilmState(state.time + dt, h, p, w, q, apex)
-                outflow = -dt * g.integral(net_div)
-                return StepResult(new, dt, True, it, residual, outflow=outflow, history=history)
-            h_next = mixer(h, dh)
-            if not (h_next > 0).all():
-                # Anderson overshoot into h <= 0: restart the mixing from the plain increment,
-                # shortened to at most half the way to h = 0 in every cell
-                mixer = Anderson(self.anderson_depth)
-                shrinking = dh < 0
-                reach = np.min(h[shrinking] / -dh[shrinking]) if shrinking.any() else np.inf
-                h_next = h + min(1.0, 0.5 * reach) * dh
-            h = h_next
-        last = FilmState(state.time + dt, h, p, w, q, apex)
-        return StepResult(last, dt, False, self.max_iterations, history[-1], history=history,
-                          message=f"fixed point did not converge in {self.max_iterations} iterations "
-                                  f"(residual {history[-1]:.2e} > tolerance {self.tolerance:.1e})")
-
-    # ---------------------------------------------------------------- rigid sphere
-    def _rigid_flow(self, apex):
-        """``Phi(D) = integral phi dA`` and phi for ``div(M(D + g0) grad phi) = 1``."""
-        h = apex + self.g0
-        self._h.setValue(self.grid.to_fipy(h))
-        self._phi.setValue(0.0)
-        self._rigid_eq.solve(var=self._phi, solver=self.linear_solver)
-        phi = self.grid.from_fipy(self._phi.value)
-        return self.grid.integral(phi), phi
-
-    def _rigid_state(self, apex, rate, h, time, phi=None):
-        p = np.zeros_like(h) if phi is None else rate * phi
-        return FilmState(time, h, p, np.zeros_like(h), p.copy(), float(apex))
-
-    def _rigid_step(self, state, dt):
-        """Backward Euler ``D = D_n + dt F / Phi(D)`` solved by the secant method in D."""
-        d_old = state.apex
-
-        def f(d):
-            Phi, phi = self._rigid_flow(d)
-            return d - d_old - dt * self.force / Phi, Phi, phi
-
-        d0 = d_old
-        f0, *_ = f(d0)
-        d1 = d_old * (1 - 1e-3) if d_old > 0 else 1e-9
-        history = []
-        for it in range(1, self.max_iterations + 1):
-            f1, Phi, phi = f(d1)
-            history.append(abs(f1) / abs(d_old))
-            if history[-1] < self.tolerance:
-                rate = self.force / Phi
-                new = self._rigid_state(d1, rate, d1 + self.g0, state.time + dt, phi)
-                outflow = -(self.grid.integral(new.h) - self.grid.integral(state.h))
-                return StepResult(new, dt, True, it, history[-1], outflow=outflow, history=history)
-            d0, d1, f0 = d1, d1 - f1 * (d1 - d0) / (f1 - f0), f1
-            if not d1 + self.g0.min() > 0:
-                return StepResult(state, dt, False, it, np.inf, history=history,
-                                  message="the sphere reached the substrate (apex <= 0)")
-        return StepResult(state, dt, False, self.max_iterations, history[-1], history=history,
-                          message="rigid-sphere secant iteration did not converge")
+            return self.scheme.step(state, dt, guess)
 
 
 def build_model(config):

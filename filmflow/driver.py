@@ -1,17 +1,19 @@
 """The time-stepping driver: loops ``model.step`` from t = 0 to ``time.end`` with an adaptive
-step, asks :mod:`filmflow.diagnostics` for a row after every accepted step and hands rows and
-snapshots to a writer (:class:`filmflow.io.RunWriter`, or None to keep nothing on disk).
+step, asks filmflow.diagnostics for a row after every accepted step and hands rows and
+snapshots to a writer (filmflow.io.RunWriter, or None to keep nothing on disk).
 
-Step-size control (:class:`StepControl`): a step that converged in at most
-``grow_below * solver.max_iterations`` (default 3/4: the fixed point needs 25-50 iterations
-at any step size, so the count says little about the step) fixed-point iterations makes the next one ``grow`` times
-longer; a step that did not converge (or came back with non-finite fields) is retried
-``shrink`` times shorter. Steps never exceed ``time.dt_max`` nor overshoot ``time.end``; a
-step below ``time.dt_min`` stops the run.
+Step-size control (filmflow.stepcontrol.StepController): the step is set by a local error
+estimate (backward Euler against the linear extrapolation of the last two states), relative
+to the film thickness and kept below ``time.tolerance``; the same extrapolation is the
+predictor each step starts from. A step the solver could not do (no convergence, a failed
+linear solve, an exception inside the step, non-finite fields) is retried half as long.
+Steps never exceed ``time.dt_max`` nor overshoot ``time.end``. The run gives up, as a
+failure, when one step has been retried ``time.max_retries`` times in a row (the step is
+then 1/2^max_retries of what the controller asked for) or falls below ``time.dt_min``.
 
-On any failure (step size underflow, an exception in the step, a contract violation) the
-last good state is written as a snapshot, every file is kept, ``summary.json`` says what
-happened, and :class:`RunError` is raised with a message naming the time and step size.
+On any failure the last good state is written as a snapshot, every file is kept,
+``summary.json`` says what happened, and RunError is raised with a message naming the
+time and step size.
 """
 
 import dataclasses
@@ -23,20 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .diagnostics import dewetting_summary, edge_time, model_diagnostics
-
-
-@dataclass(frozen=True)
-class StepControl:
-    """Adaptive step-size rule: ``dt <- grow dt`` after an easy step (iterations <=
-    ``grow_below * max_iterations``), ``dt <- shrink dt`` and retry after a failed one."""
-
-    grow: float = 1.5
-    shrink: float = 0.5
-    grow_below: float = 0.75
-
-    def __post_init__(self):
-        if not (self.grow >= 1 and 0 < self.shrink < 1 and 0 <= self.grow_below <= 1):
-            raise ValueError(f"StepControl needs grow >= 1, 0 < shrink < 1, 0 <= grow_below <= 1, got {self}")
+from .stepcontrol import StepController
 
 
 @dataclass
@@ -116,18 +105,24 @@ def _finite(state):
     return all(np.isfinite(a).all() for a in (state.h, state.p, state.w, state.q)) and math.isfinite(state.apex)
 
 
-def run(model, writer=None, progress=False, control=StepControl(), stream=None):
+def controller_for(config):
+    """The StepController of a configuration's ``[time]`` section."""
+    return StepController(tolerance=config.time.tolerance, dt_max=config.time.dt_max)
+
+
+def run(model, writer=None, progress=False, control=None, stream=None):
     """Advance ``model`` from ``model.initial_state()`` to ``model.config.time.end``.
 
     ``writer``: an object with ``set_geometry(grid, topography)``, ``write_step(row)``,
-    ``write_snapshot(state, index)`` and ``write_summary(dict)`` (a
-    :class:`filmflow.io.RunWriter`), or None. Snapshots: the initial state (index 0), every
-    ``output.every`` accepted steps, and the final (or last good) state. ``progress``: draw a
-    progress bar on ``stream`` (default stderr) if it is a terminal.
-    Returns a :class:`RunSummary`; raises :class:`RunError` (carrying the summary) on failure.
+    ``write_snapshot(state, index)`` and ``write_summary(dict)`` (a filmflow.io.RunWriter),
+    or None. Snapshots: the initial state (index 0), every ``output.every`` accepted steps,
+    and the final (or last good) state. ``control``: a StepController (default from the
+    config). ``progress``: draw a progress bar on ``stream`` (default stderr) if a terminal.
+    Returns a RunSummary; raises RunError (carrying the summary) on failure.
     """
     cfg = model.config
     T = cfg.time
+    control = controller_for(cfg) if control is None else control
     t_wall = _time.perf_counter()
     summary = RunSummary("running", "", 0, 0, 0, 0.0)
     written = set()
@@ -169,7 +164,7 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
     record(state, None)
     snapshot(state, 0)
     dt = T.dt_initial
-    max_good = control.grow_below * cfg.solver.max_iterations
+    retries = 0
     try:
         while T.end - state.time > 1e-12 * T.end:
             remaining = T.end - state.time
@@ -178,28 +173,38 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
             if remaining <= dt_try * 1.001 and remaining <= T.dt_max:
                 dt_try = remaining
             where = f"at t = {state.time:.6g} s (step {summary.steps + 1}, dt = {dt_try:.3g} s)"
+            guess = control.predict(state, dt_try)
             try:
-                result = model.step(state, dt_try)
-            except Exception as err:
-                msg = f"the step {where} raised {type(err).__name__}: {err}"
-                raise RunError(finish("failed", msg).message, summary) from err
-            summary.iterations += int(result.iterations)
-            ok = result.converged and _finite(result.state)
-            if not ok:
-                summary.rejected += 1
+                result = model.step(state, dt_try, guess)
+                ok = result.converged and _finite(result.state)
                 reason = result.message or ("non-finite values in the new state" if result.converged
                                             else f"no convergence in {result.iterations} iterations "
                                                  f"(residual {result.residual:.3g})")
-                dt = dt_try * control.shrink
-                if dt < T.dt_min:
-                    msg = (f"step size fell below time.dt_min = {T.dt_min:g} s {where}; "
-                           f"last failure: {reason}")
+                summary.iterations += int(result.iterations)
+            except (KeyboardInterrupt, MemoryError):
+                raise
+            except Exception as err:  # a failure inside the step rejects it; the run goes on
+                ok, reason = False, f"{type(err).__name__}: {err}"
+            if ok:
+                new = result.state
+                if not math.isclose(new.time, state.time + dt_try, rel_tol=1e-9, abs_tol=1e-12 * dt_try):
+                    msg = f"the step {where} returned time {new.time!r} instead of {state.time + dt_try!r}"
+                    raise RunError(finish("failed", msg).message, summary)
+                accepted, dt_next = control.judge(state, new, dt_try)
+                if not accepted:
+                    reason = f"local error {control.last_error:.3g} > time.tolerance = {control.tolerance:g}"
+            if not ok or not accepted:
+                summary.rejected += 1
+                retries += 1
+                dt = control.failed(dt_try) if not ok else dt_next
+                if retries > T.max_retries or dt < T.dt_min:
+                    limit = (f"{retries} retries of one step (time.max_retries = {T.max_retries})"
+                             if retries > T.max_retries else f"a step below time.dt_min = {T.dt_min:g} s")
+                    msg = f"the run gave up {where} after {limit}; last failure: {reason}"
                     raise RunError(finish("failed", msg).message, summary)
                 continue
-            new = result.state
-            if not math.isclose(new.time, state.time + dt_try, rel_tol=1e-9, abs_tol=1e-12 * dt_try):
-                msg = f"the step {where} returned time {new.time!r} instead of {state.time + dt_try!r}"
-                raise RunError(finish("failed", msg).message, summary)
+            retries = 0
+            control.accept(state)
             state = new
             summary.steps += 1
             summary.final_state = state
@@ -208,7 +213,7 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
             if summary.steps % cfg.output.every == 0:
                 snapshot(state, summary.steps)
             bar.update(state.time, summary.steps, dt_try, result.iterations)
-            dt = min(dt_try * control.grow, T.dt_max) if result.iterations <= max_good else dt_try
+            dt = dt_next
             if T.stop_at_edge and cfg.wetting.enabled and edge_time(summary.rows[-1:]) is not None:
                 return finish("completed", f"the dry spot reached the contact edge at t = {state.time:.6g} s "
                                            f"after {summary.steps} steps ({summary.rejected} rejected)")

@@ -55,13 +55,14 @@ class MonolithicFilm:
     """
 
     def __init__(self, model, tolerance=None, max_iterations=20, krylov_max=200, forcing=None,
-                 jvp_rtol=1e-11, line_search_steps=10):
+                 jvp_rtol=1e-11, line_search_steps=10, traction_rtol=1e-13):
         self.model = model
         self.tolerance = model.tolerance if tolerance is None else float(tolerance)
         self.max_iterations = int(max_iterations)
         self.krylov_max = int(krylov_max)
         self.forcing = forcing
         self.jvp_rtol = jvp_rtol
+        self.traction_rtol = traction_rtol
         self.line_search_steps = line_search_steps
         self.last_stats = {}
         self._q_guess = None
@@ -75,8 +76,10 @@ class MonolithicFilm:
             self._pv.constrain(0.0, g.open_faces)
             dmob = 3.0 * self._hv.faceValue**2 * self._dhv.faceValue / (12.0 * model.viscosity)
             self._dmob_div = (dmob * self._pv.faceGrad).divergence
+            self.equations = model.equations
+            self._increment = model.scheme
             if model.operator_name == "free":
-                self._k1 = g.fold(model._unit_traction)
+                self._k1 = model.equations.unit_traction
 
     # the attributes filmflow.driver.run and the diagnostics read
     @property
@@ -95,24 +98,24 @@ class MonolithicFilm:
         return self.model.initial_state()
 
     # ---------------------------------------------------------------- discrete equations
-    def _traction(self, full, rtol, x0=None):
-        """K applied to a full-square displacement: free (CG on G) or periodic (zero mean)."""
-        op = self.model.operator
-        if self.model.operator_name == "free":
-            return op.traction(full, rtol=rtol, x0=x0)
-        return op.traction(full, mean=0.0)
+    def _traction(self, u, rtol, x0=None):
+        """K u on the grid: free (CG on G to rtol, warm start x0) or periodic (zero mean)."""
+        e = self.equations
+        if e.operator_name == "free":
+            return e._from_op(e.operator.traction(e._to_op(u), rtol=rtol, x0=None if x0 is None else e._to_op(x0)))
+        return e.grid.fold(e.operator.traction(e.grid.unfold(u), mean=0.0))
 
     def _fields(self, h, apex):
         """q, p_f, w, Pi'(h) for the unknowns (h, D)."""
-        m, g = self.model, self.model.grid
-        full = g.unfold(h - m.g0)
+        m, e = self.model, self.equations
+        u = h - m.g0
         if m.operator_name == "free":
-            qa = self._traction(full, m.traction_rtol, self._q_guess)
+            qa = self._traction(u, self.traction_rtol, self._q_guess)
             self._q_guess = qa
-            q = g.fold(qa) - apex * self._k1
+            q = qa - apex * self._k1
         else:
-            q = g.fold(self._traction(full, None)) + m.force / (g.full_lengths[0] * g.full_lengths[1])
-        pi, dpi = m._disjoining(h)
+            q = self._traction(u, None) + e.mean_traction
+        pi, dpi = e.disjoining_pressure(h)
         return q, q - pi, h - m.g0 - apex, dpi
 
     def _load_row(self, h, apex, q):
@@ -123,7 +126,7 @@ class MonolithicFilm:
 
     def _evaluate(self, h, apex, ctx):
         q, p, w, dpi = self._fields(h, apex)
-        r, net_div = self.model._residual(h, p, ctx["h_old"], ctx["u_old"], ctx["dt"], q)
+        r, net_div = self.equations.residual(h, p, q, ctx["h_old"], ctx["u_old"], ctx["dt"])
         load = self._load_row(h, apex, q)
         res = float(np.sqrt(np.mean((r * ctx["dt"] / h) ** 2)))
         return {"h": h, "apex": apex, "q": q, "p": p, "w": w, "dpi": dpi, "r": r, "net_div": net_div, "load": load,
@@ -131,38 +134,40 @@ class MonolithicFilm:
 
     def _jvp(self, it, ctx, dh, dD):
         """Exact ``J (dh, dD)``: (cell rows in m/s, load row)."""
-        m, g = self.model, self.model.grid
+        m, g, e = self.model, self.model.grid, self.equations
         h, p, dt = it["h"], it["p"], ctx["dt"]
-        full = g.unfold(dh)
         if m.operator_name == "free":
-            dq = g.fold(self._traction(full, self.jvp_rtol)) - dD * self._k1
+            dq = self._traction(dh, self.jvp_rtol) - dD * self._k1
             dL = g.integral(dq) / m.force
         else:
-            dq = g.fold(self._traction(full, None))
-            dL = (dD - float(full.mean())) / self._length
+            dq = self._traction(dh, None)
+            dL = (dD - float(g.unfold(dh).mean())) / self._length
         dp = dq - it["dpi"] * dh
         self._hv.setValue(g.to_fipy(h))
         self._dhv.setValue(g.to_fipy(dh))
         self._pv.setValue(g.to_fipy(p))
         dmob = g.from_fipy(self._dmob_div.value)
-        dr = dh / dt - dmob - m._pressure_divergence(h, dp)
+        dr = dh / dt - dmob - e.pressure_divergence(h, dp)
         if m.surface_velocity:
-            u = m.tangential_displacement(it["q"])
-            du = m.tangential_displacement(dq)
+            u = e.tangential_displacement(it["q"])
+            du = e.tangential_displacement(dq)
             zero = tuple(np.zeros_like(a) for a in du)
-            dr = dr + m._advection_divergence(dh, u, ctx["u_old"], dt) + m._advection_divergence(h, du, zero, dt)
+            dr = dr + e.advection_divergence(dh, u, ctx["u_old"], dt) + e.advection_divergence(h, du, zero, dt)
         ctx["jvps"] += 1
         return dr, dL
 
     def _local_solve(self, it, ctx, rhs):
         """``A^-1 rhs`` with CoupledFilm's FiPy increment operator at the iterate."""
-        m, g = self.model, self.model.grid
-        # the residual and product evaluations leave other fields in the shared FiPy variables
-        m._inv_dt.setValue(1.0 / ctx["dt"])
-        m._c.setValue(g.to_fipy(m.local_stiffness(it["dpi"])))
-        m._h.setValue(g.to_fipy(it["h"]))
-        x = -m._solve_increment(rhs)
-        ctx["precon_iterations"] += int(m.precon.last_iterations)
+        # assembled once per Newton iteration (the iterate's mobility and Pi'), reused by
+        # every preconditioner application of that iteration
+        if ctx.get("assembled_for") is not it:
+            self._increment._assemble(it["h"], it["dpi"], ctx["dt"], it["p"])
+            ctx["assembled_for"] = it
+        # one V-cycle of the AMG hierarchy of FiPy's matrix: a fixed linear operator, as a
+        # preconditioner of (non-flexible) GMRES must be; an inner GMRES was 1.7-5x dearer
+        g, lin = self.model.grid, self._increment.linear
+        x = g.from_fipy(lin._precondition @ (self._increment._volumes * g.to_fipy(rhs)))
+        ctx["precon_iterations"] += 1
         ctx["precon_solves"] += 1
         return x
 
@@ -204,8 +209,10 @@ class MonolithicFilm:
         return dh, float(dD), info
 
     # ---------------------------------------------------------------- the step
-    def step(self, state, dt):
-        """Advance ``state`` by one backward-Euler step of ``dt`` (s), solved by Newton."""
+    def step(self, state, dt, guess=None):
+        """Advance ``state`` by one backward-Euler step of ``dt`` (s), solved by Newton
+        (``guess`` is accepted for the driver's interface and not used: Newton starts from
+        the old state, so the reference does not depend on the predictor)."""
         with threadpool_limits(limits=1, user_api="blas"):
             if self.model.rigid:
                 return self._rigid_step(state, dt)
@@ -290,25 +297,25 @@ class MonolithicFilm:
         history = []
         t0 = _time.perf_counter()
         for k in range(self.max_iterations + 1):
-            Phi, phi = m._rigid_flow(d)
+            Phi, phi = m.scheme.flow(d)
             f = d - d_old - dt * m.force / Phi
             history.append(abs(f) / abs(d_old))
             if history[-1] < self.tolerance:
                 rate = m.force / Phi
-                new = m._rigid_state(d, rate, d + m.g0, state.time + dt, phi)
+                new = m.scheme.state(d, rate, state.time + dt, phi)
                 outflow = -(m.grid.integral(new.h) - m.grid.integral(state.h))
                 self.last_stats = {"history": history, "krylov": 0, "wall": _time.perf_counter() - t0, "converged": True}
                 return StepResult(new, dt, True, k, history[-1], outflow=outflow, history=history)
             if k == self.max_iterations:
                 break
             eps = 1e-7 * abs(d)
-            Phi_e, _ = m._rigid_flow(d + eps)
+            Phi_e, _ = m.scheme.flow(d + eps)
             dfdd = 1.0 + dt * m.force * (Phi_e - Phi) / (eps * Phi**2)
             d = d - f / dfdd
-            if not d + m.g0.min() > 0:
+            if not d > m.scheme.ceiling:
                 self.last_stats = {"history": history, "krylov": 0, "wall": _time.perf_counter() - t0, "converged": False}
                 return StepResult(state, dt, False, k + 1, np.inf, history=history,
-                                  message="the sphere reached the substrate (apex <= 0)")
+                                  message="the sphere reached the substrate (apex below its highest point)")
         self.last_stats = {"history": history, "krylov": 0, "wall": _time.perf_counter() - t0, "converged": False}
         return StepResult(state, dt, False, self.max_iterations, history[-1], history=history,
                           message=f"rigid-sphere Newton did not converge in {self.max_iterations} iterations")

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from filmflow.config import Config
-from filmflow.driver import Progress, RunError, StepControl, run
+from filmflow.driver import Progress, RunError, run
+from filmflow.stepcontrol import StepController
 from filmflow.io import RunWriter, list_snapshots, read_diagnostics, read_snapshot
 from filmflow.state import FilmState, StepResult
 
@@ -38,7 +39,7 @@ class ExponentialDecayDouble:
         h = np.full(self.grid.shape, self.config.time.initial_gap)
         return FilmState(0.0, h, np.zeros_like(h), np.zeros_like(h), np.zeros_like(h), apex=1e-6)
 
-    def step(self, state, dt):
+    def step(self, state, dt, guess=None):
         self.calls.append((state.time, dt))
         if state.time >= self.raise_after:
             raise FloatingPointError("solver blew up")
@@ -81,31 +82,60 @@ def test_reaches_end_time_exactly_with_growing_bounded_steps(tmp_path):
 
 
 def test_non_converged_steps_are_retried_shorter():
+    # a loose time tolerance asks for steps the solver cannot do
     model = ExponentialDecayDouble(config(), dt_converge=0.01)
-    s = run(model)
+    s = run(model, control=StepController(tolerance=0.5, dt_max=0.05))
     assert s.status == "completed" and s.rejected > 0
     accepted = np.diff([r["time"] for r in s.rows])
     assert accepted.max() <= 0.01 * (1 + 1e-12)
     assert s.iterations >= sum(r["fixed_point_iterations"] for r in s.rows)
 
 
-def test_easy_steps_grow_hard_steps_do_not():
-    # with grow_below = 0 no step counts as easy: dt stays at dt_initial
-    model = ExponentialDecayDouble(config(end=1e-3))
-    s = run(model, control=StepControl(grow_below=0.0))
-    assert s.steps == 10 and all(dt == pytest.approx(1e-4) for _, dt in model.calls)
+def test_local_error_estimate_matches_backward_euler_error():
+    # h = exp(-t/tau): the true local error of one backward-Euler step from the exact h_n is
+    # h_n [1/(1 + dt/tau) - exp(-dt/tau)]; Milne's estimate from two exact states must match it
+    # to leading order (the next term is O(dt/tau) relative)
+    tau, h0 = 0.1, 1e-6
+    shape = (2, 2)
+
+    def exact(t):
+        return FilmState(t, np.full(shape, h0 * math.exp(-t / tau)), *(np.zeros(shape),) * 3, apex=0.0)
+
+    for dt in (1e-3, 3e-3):
+        c = StepController(tolerance=1e-3)
+        c.accept(exact(0.0))
+        state = exact(dt)
+        new = FilmState(2 * dt, state.h / (1 + dt / tau), *(np.zeros(shape),) * 3, apex=0.0)
+        true = abs(new.h[0, 0] - exact(2 * dt).h[0, 0]) / new.h[0, 0]
+        assert c.error(state, new) == pytest.approx(true, rel=5 * dt / tau)
+
+
+def test_tighter_time_tolerance_gives_smaller_global_error_and_more_steps():
+    errors, steps = [], []
+    for tol in (1e-3, 1e-5):
+        model = ExponentialDecayDouble(config(end=0.5, dt_max=1.0))
+        s = run(model, control=StepController(tolerance=tol))
+        errors.append(abs(s.final_state.h.mean() / (1e-6 * math.exp(-0.5 / model.tau)) - 1))
+        steps.append(s.steps)
+    # backward Euler with the local error held at tol: steps ~ 1/sqrt(tol); on a decaying
+    # solution the local errors add up, so the global error is about (steps x tol): the
+    # estimate is of leading order and is taken from the numerical history (measured 1.17 tol
+    # per step at tol = 1e-3, 1.2 at 1e-5), hence the factor 1.5
+    assert steps[1] > 5 * steps[0] and errors[1] < errors[0] / 5
+    for tol, error, n in zip((1e-3, 1e-5), errors, steps):
+        assert 0.3 * n * tol <= error <= 1.5 * n * tol
 
 
 @pytest.mark.parametrize("kind, words", [
-    ("stall", ["dt_min", "at t = 0.3", "no convergence"]),
-    ("nan", ["dt_min", "non-finite"]),
-    ("raise", ["raised FloatingPointError", "solver blew up", "at t = 0.3"]),
+    ("stall", ["time.max_retries = 8", "at t = 0.3", "no convergence"]),
+    ("nan", ["time.max_retries = 8", "non-finite"]),
+    ("raise", ["FloatingPointError: solver blew up", "at t = 0.3", "retries"]),
 ])
 def test_failures_keep_files_and_say_what_happened_when(tmp_path, kind, words):
     c = config(dt_max=0.1, dt_initial=0.1)
     model = ExponentialDecayDouble(c, **{f"{kind}_after": 0.25})
     with RunWriter(tmp_path, c) as w, pytest.raises(RunError) as err:
-        run(model, w)
+        run(model, w, control=StepController(tolerance=0.9, dt_max=0.1))
     for word in words:
         assert word in str(err.value)
     summary = err.value.summary
@@ -134,7 +164,9 @@ def test_progress_bar_only_on_a_terminal():
 
 def test_step_control_is_validated():
     with pytest.raises(ValueError, match="shrink"):
-        StepControl(shrink=1.5)
+        StepController(shrink=1.5)
+    with pytest.raises(ValueError, match="time.tolerance"):
+        StepController(tolerance=0.0)
 
 
 def test_stop_at_edge_ends_the_run_when_the_dry_spot_reaches_the_contact_edge(tmp_path):

@@ -7,6 +7,7 @@ import pytest
 from elastic import reference as ref
 from filmflow import reference as fref
 from filmflow.coupling import CoupledFilm
+from filmflow.fixedpoint import FixedPoint
 from filmflow.diagnostics import center_value
 from filmflow.grid import FilmGrid
 
@@ -114,10 +115,12 @@ def test_short_steps_change_the_film_in_proportion_to_dt(hertz_step):
     # to the local film thickness (a norm relative to the mean thickness, dominated by the thick
     # outer film, accepted unchanged films on a 250 um spot); for short steps the drainage at the
     # centre is linear in dt
+    # (the solver tolerance must be far below the relative drop of a 1e-6 s step, ~1e-5)
     model, state, _, _ = hertz_step
+    scheme = FixedPoint(model.equations, tolerance=1e-9, max_iterations=100)
     drops = []
     for dt in (1e-6, 1e-5):
-        result = model.step(state, dt)
+        result = scheme.step(state, dt)
         assert result.converged and result.iterations > 1
         drops.append(center_value(model.grid, state.h) - center_value(model.grid, result.state.h))
     assert drops[0] > 0

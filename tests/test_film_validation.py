@@ -239,13 +239,11 @@ def test_surface_velocity_term_at_nu_03():
         model = soft_model(32, 2.5 * A, poisson=nu, tolerance=1e-8, max_iterations=150,
                            surface_velocity=sv)
         assert model.surface_velocity is sv
-        start = state = model.undeformed_state(GAP)
-        dt = 1e-4
-        for _ in range(8):
-            res = model.step(state, dt)
-            assert res.converged, (sv, state.time, dt, res.message)
-            state = res.state
-            dt *= 1.5
+        start = model.undeformed_state(GAP)
+        # the same march to t = 1e-4 (1.5^8 - 1) / 0.5 = 4.9 ms for both runs (a retried
+        # step would give the two runs different time grids: it must not happen)
+        state, failures = march(model, start, 1e-4, 1e-4 * (1.5**8 - 1) / 0.5)
+        assert not failures, failures
         runs[sv] = (model, start, state)
     model, start, on = runs[True]
     _, _, off = runs[False]

@@ -1,0 +1,145 @@
+"""The coupled step's cost and iteration count against the grid (issue 10's targets 2 and 3).
+
+    python benchmarks/bench_step.py [--cells 128 256 512 1024] [--steps 8] [--phase squeeze dewetting]
+                                    [--json out.json]
+
+Each case runs the driver (error-controlled steps, predictor, the production fixed point)
+for ``--steps`` accepted steps and reports fixed-point iterations per accepted step,
+rejected steps, and the wall time per iteration split into the traction solves (elastic),
+the FiPy increment solves (assembly, AMG, GMRES), the residual (fluxes, tangential
+displacement) and the rest. Cells are per side of the full domain (quarter symmetry:
+half as many per side are solved).
+
+Phases:
+- ``squeeze``: the soft sphere draining to the Hertz contact (R = 2 mm, F = 5 mN,
+  +-400 um, flat, no wetting, Hertz start under 0.3 um), from t = 0;
+- ``dewetting``: the same contact pressure at a 35 um contact (R = 0.28 mm) over a 6 um
+  90-degree defect, h* = 50 nm (filmflow.paper.small_flat_case, +-60 um), from a state just
+  before nucleation (the first run to t_start is not timed).
+Prints a Markdown table and one JSON line per case.
+"""
+
+import argparse
+import json
+import math
+import time
+import warnings
+
+import numpy as np
+
+from filmflow import config as fconfig
+from filmflow import coupling, driver, paper
+from filmflow.stepcontrol import StepController
+
+
+def squeeze_config(cells):
+    return fconfig.Config().updated({
+        "elastomer": {"young": 1.365e6, "poisson": 0.499, "radius": 2e-3},
+        "liquid": {"viscosity": 0.2646}, "load": {"force": 5e-3},
+        "substrate": {"period": math.inf},
+        "domain": {"half_width": 400e-6, "cells": cells, "symmetry": "quarter"},
+        "time": {"start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": 10.0, "end": 30.0},
+    })
+
+
+class Timers:
+    """Wall time of wrapped methods (in this process only)."""
+
+    def __init__(self):
+        self.total = {}
+
+    def wrap(self, obj, name, label):
+        fn = getattr(obj, name)
+
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.total[label] = self.total.get(label, 0.0) + time.perf_counter() - t0
+
+        setattr(obj, name, timed)
+
+
+def measure(phase, cells, steps):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        if phase == "squeeze":
+            cfg, t_start = squeeze_config(cells), 0.0
+        else:
+            cfg, t_start = paper.small_flat_case(cells=cells, end=1.0), 0.04
+        model = coupling.build_model(cfg)
+    state = model.initial_state()
+    control = StepController(tolerance=cfg.time.tolerance, dt_max=cfg.time.dt_max)
+    dt = cfg.time.dt_initial
+
+    def advance(state, dt, n=None, until=None, timers=None):
+        taken = rejected = iterations = 0
+        t_wall = time.perf_counter()
+        while (n is None or taken < n) and (until is None or state.time < until):
+            r = model.step(state, dt, control.predict(state, dt))
+            iterations += r.iterations
+            if not r.converged:
+                rejected += 1
+                dt = control.failed(dt)
+                continue
+            ok, dt_next = control.judge(state, r.state, dt)
+            if not ok:
+                rejected += 1
+                dt = dt_next
+                continue
+            control.accept(state)
+            state, dt, taken = r.state, dt_next, taken + 1
+        return state, dt, dict(steps=taken, rejected=rejected, iterations=iterations,
+                               wall=time.perf_counter() - t_wall)
+
+    if t_start > 0:
+        state, dt, _ = advance(state, dt, until=t_start)
+    timers = Timers()
+    e, s = model.equations, model.scheme
+    timers.wrap(e, "compliance", "elastic")
+    timers.wrap(e, "traction_increment", "elastic")
+    timers.wrap(e, "residual", "residual")
+    timers.wrap(s.linear, "assemble", "assembly")
+    timers.wrap(s.linear, "solve", "film_solve")
+    if s.distributive:
+        timers.wrap(s.linear_q, "assemble", "assembly")
+        timers.wrap(s.linear_q, "solve", "film_solve")
+    t0 = state.time
+    state, dt, out = advance(state, dt, n=steps)
+    per_it = out["wall"] / max(out["iterations"], 1)
+    parts = {k: v / max(out["iterations"], 1) for k, v in timers.total.items()}
+    parts["other"] = per_it - sum(parts.values())
+    return dict(phase=phase, cells=cells, solved=int(np.prod(model.grid.shape)), t0=t0, t1=state.time, **out,
+                iterations_per_step=out["iterations"] / max(out["steps"], 1), wall_per_iteration=per_it,
+                parts=parts)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--cells", type=int, nargs="+", default=[128, 256, 512])
+    ap.add_argument("--steps", type=int, default=8)
+    ap.add_argument("--phase", nargs="+", default=["squeeze", "dewetting"], choices=["squeeze", "dewetting"])
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    rows = []
+    print("| phase | cells (solved) | t (s) | steps (rejected) | iterations / step | ms / iteration | "
+          "elastic | assembly | film solve | residual | other |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for phase in args.phase:
+        for cells in args.cells:
+            r = measure(phase, cells, args.steps)
+            rows.append(r)
+            p = {k: 1e3 * v for k, v in r["parts"].items()}
+            print(f"| {phase} | {cells}^2 ({r['solved']}) | {r['t0']:.3g}-{r['t1']:.3g} | {r['steps']} ({r['rejected']}) "
+                  f"| {r['iterations_per_step']:.1f} | {1e3 * r['wall_per_iteration']:.0f} | {p.get('elastic', 0):.0f} "
+                  f"| {p.get('assembly', 0):.0f} | {p.get('film_solve', 0):.0f} | {p.get('residual', 0):.0f} "
+                  f"| {p['other']:.0f} |", flush=True)
+            print(json.dumps(r), flush=True)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rows, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()

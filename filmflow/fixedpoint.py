@@ -1,0 +1,372 @@
+"""The sequential fixed point (film, then elastomer) that solves one backward-Euler step of
+filmflow.equations.FilmEquations: the production scheme.
+
+Defect correction in the traction form. The iterate is the traction q (carrying the load)
+and the apex height D; the film follows from one convolution, ``h = g0 + D + G q``, so the
+residual R of paper eq 2 is exact at every iterate. Each iteration:
+
+1. R at (q, D); FiPy's increment operator (FilmEquations.increment_equation, a local
+   approximation of the Jacobian with the elastic stiffness replaced by
+   ``s(k) = a + b k^2 >= E*|k|/2``) gives the film increment dh: ``P dh = -R``. It is
+   assembled once per step (again when the film has moved by more than ``reassemble`` in
+   log h since) and solved by pyamg-preconditioned GMRES to a loose tolerance
+   (``linear_tolerance``: an increment only needs to point the right way);
+2. the elastomer: the traction increment that makes that change at constant load,
+   ``dq = K(dh - dD)``, by a loose conjugate-gradient solve;
+3. Anderson mixing of (q, D) over the last ``anderson_depth`` iterates, the least squares
+   taken in the relative change of h.
+
+Converged when ``RMS(R dt / h)`` and ``RMS(dh / h)`` are below ``tolerance`` and the largest
+local ``|R dt / h|`` below ``max_norm_factor * tolerance`` (RMS alone let single cells sit at
+12-27x the tolerance). A step is given up early when its residual has grown ``diverge_factor``
+times above its best, or when its contraction rate cannot reach the tolerance within
+``max_iterations``. Every linear solve is checked; a failed one rejects the step.
+
+The rigid sphere (no elastomer, h = D + g0) is one scalar equation solved by the secant
+method (RigidSecant).
+"""
+
+import math
+import warnings
+
+import numpy as np
+import fipy
+
+from .amg import AssembledSolver, LinearSolveError
+from .state import StepResult
+
+
+class Anderson:
+    """Anderson mixing (type II) of x -> x + f over ``depth`` iterates; the least squares is
+    taken on ``fw``, a weighted image of f (here the relative change of h)."""
+
+    def __init__(self, depth):
+        self.depth = depth
+        self.xs, self.fs, self.ws = [], [], []
+
+    def __call__(self, x, f, fw):
+        self.xs.append(x.copy())
+        self.fs.append(f.copy())
+        self.ws.append(fw.ravel().copy())
+        if len(self.xs) > self.depth + 1:
+            for a in (self.xs, self.fs, self.ws):
+                a.pop(0)
+        if len(self.xs) < 2:
+            return x + f
+        dX = np.stack([a - b for a, b in zip(self.xs[1:], self.xs[:-1])], axis=1)
+        dF = np.stack([a - b for a, b in zip(self.fs[1:], self.fs[:-1])], axis=1)
+        dW = np.stack([a - b for a, b in zip(self.ws[1:], self.ws[:-1])], axis=1)
+        gamma, *_ = np.linalg.lstsq(dW, self.ws[-1], rcond=None)
+        return x + f - (dX + dF) @ gamma
+
+
+def _rms(a):
+    return float(np.sqrt(np.mean(a**2)))
+
+
+class FixedPoint:
+    """The sequential scheme over a FilmEquations ``equations``; ``step(state, dt, guess)``.
+
+    ``tolerance`` on the relative RMS residual and change (see the module docstring),
+    ``max_iterations``, ``anderson_depth`` (0: plain fixed point), ``linear_tolerance`` of the
+    film increment's GMRES, ``traction_tolerance`` of the traction increments' conjugate
+    gradients, ``reassemble`` (largest |log(h/h_assembled)| before FiPy reassembles),
+    ``distributive`` (the switched increment, free half-space only; else the film form).
+    """
+
+    def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-2,
+                 traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
+                 distributive=True, backtrack_growth=10.0):
+        self.equations = equations
+        self.tolerance = float(tolerance)
+        self.max_iterations = int(max_iterations)
+        self.anderson_depth = int(anderson_depth)
+        self.traction_tolerance = float(traction_tolerance)
+        self.reassemble = float(reassemble)
+        self.max_norm_factor = float(max_norm_factor)
+        self.diverge_factor = float(diverge_factor)
+        self.backtrack_growth = float(backtrack_growth)
+        mesh = equations.grid.mesh
+        self._volumes = np.asarray(mesh.cellVolumes)
+        # film form: P dh = -R (the right-hand side -V R is set directly in the solve)
+        self._dh = fipy.CellVariable(mesh=mesh, name="dh")
+        self._dh.constrain(0.0, equations.grid.open_faces)
+        self._c = fipy.CellVariable(mesh=mesh, value=1.0)
+        self._inv_dt = fipy.Variable(1.0)
+        zero = fipy.CellVariable(mesh=mesh, value=0.0)
+        eq = equations.increment_equation(self._dh, self._c, zero, self._inv_dt)
+        self.linear = AssembledSolver(eq, self._dh, rtol=linear_tolerance, maxiter=200)
+        self.distributive = bool(distributive) and not equations.rigid and equations.operator_name == "free"
+        if self.distributive:
+            # traction form, for the thick film: dq/(a dt) - div(M grad dq) = -R
+            self._dq = fipy.CellVariable(mesh=mesh, name="dq")
+            self._dq.constrain(0.0, equations.grid.open_faces)
+            self._inv_adt = fipy.Variable(1.0)
+            eq_q = (fipy.ImplicitSourceTerm(coeff=self._inv_adt, var=self._dq)
+                    == fipy.DiffusionTerm(coeff=equations.face_mobility, var=self._dq) - zero)
+            self.linear_q = AssembledSolver(eq_q, self._dq, rtol=linear_tolerance, maxiter=200)
+        self.last_stats = {}
+
+    @property
+    def linear_iterations(self):
+        """GMRES iterations of every FiPy-assembled solve so far."""
+        return self.linear.iterations + (self.linear_q.iterations if self.distributive else 0)
+
+    def _assemble(self, h, dpi, dt, p, distributive):
+        g, e = self.equations.grid, self.equations
+        e.set_thickness(h)
+        e.set_pressure(p)
+        self._c.setValue(g.to_fipy(e.local_stiffness(dpi)))
+        self._inv_dt.setValue(1.0 / dt)
+        self.linear.assemble()
+        if distributive:
+            self._inv_adt.setValue(1.0 / (e.stiffness_a * dt))
+            self.linear_q.assemble()
+            # thin where the film's own rate dominates the elastic term at k0/2:
+            # dt M E* k^3 / 2 < 1
+            k = np.pi / (4 * g.dx)
+            self._thin = dt * h**3 / (12 * e.viscosity) * e.contact_modulus * k**3 / 2 < 1.0
+            self._unit = None
+
+    def increment(self, r):
+        """The film-form increment dh, ``P dh = -r``, at the last assembled operator."""
+        g = self.equations.grid
+        return g.from_fipy(self.linear.solve(-self._volumes * g.to_fipy(r)))
+
+    def _distributive_increment(self, r):
+        """The switched (distributive) increment (dh, dq, dD), in the spirit of Venner and
+        Lubrecht: where the film is thin (the film's own rate dominates at k0/2) the film form
+        gives dh and the traction that makes it is carried by the thin cells alone; where the
+        film is thick the traction form gives dq. The surface of the thick film then follows
+        the contact's deformation, as it must, instead of being held in place by a traction
+        the liquid there cannot carry (with the film form alone, that traction made a first
+        iterate whose residual in the outer film was 1e3-1e4 times the starting one)."""
+        e, g = self.equations, self.equations.grid
+        thin = self._thin
+        if thin.any():
+            dh1 = self.increment(r)
+            dqt, dDt, self._unit = e.supported_traction(np.where(thin, dh1, 0.0), thin, self.traction_tolerance,
+                                                        self._unit)
+        else:
+            # all thick: the traction form everywhere, the load kept by the body's unit traction
+            dqt, dDt, self._unit = 0.0, 0.0, e.unit_traction
+        dqh = g.from_fipy(self.linear_q.solve(-self._volumes * g.to_fipy(np.where(thin, 0.0, r)),
+                                              what="the traction-form increment"))
+        dqh = np.where(thin, 0.0, dqh)
+        # the thick film's traction keeps the load through the thin cells' unit traction
+        c = g.integral(dqh) / g.integral(self._unit)
+        dq = dqt + dqh - c * self._unit
+        dD = dDt + c
+        return e.compliance(dq) + dD, dq, float(dD)
+
+    def step(self, state, dt, guess=None):
+        """One backward-Euler step of ``dt`` (s) from ``state``; ``guess`` a FilmState whose
+        (q, apex) start the iteration (a predictor), else the old state's. The distributive
+        increment first; if it fails, the film form (slower, but it converged on a step at
+        nu = 0.3 where the traction of the surface-velocity term made the first stall)."""
+        result = self._iterate(state, dt, guess, self.distributive)
+        if result.converged or not self.distributive:
+            return result
+        first = result
+        result = self._iterate(state, dt, guess, False)
+        result.iterations += first.iterations
+        result.history = first.history + result.history
+        if not result.converged:
+            result.message = f"distributive increment: {first.message}; film form: {result.message}"
+        self.last_stats["fallback"] = True
+        return result
+
+    def _iterate(self, state, dt, guess, distributive):
+        e = self.equations
+        t_step = state.time + dt
+        u_old = e.tangential_displacement(state.q) if e.surface_velocity else None
+        start = state if guess is None else guess
+        q, apex = start.q.copy(), float(start.apex)
+        mixer = Anderson(self.anderson_depth)
+        history, stats = [], {"assemblies": 0, "gmres": 0, "cg": 0, "backtracks": 0, "distributive": distributive}
+        self.last_stats = stats
+        h_assembled = None
+        h, w = e.thickness(q, apex)
+        if guess is not None and not (h > 0).all():
+            q, apex = state.q.copy(), float(state.apex)
+            h, w = e.thickness(q, apex)
+
+        def failed(message, it, residual):
+            last = e.state(t_step, h, q, w, apex)
+            return StepResult(last, dt, False, it, residual, history=history, message=message)
+
+        previous = None
+        for it in range(1, self.max_iterations + 1):
+            pi, dpi = e.disjoining_pressure(h)
+            p = q - pi
+            r, net_div = e.residual(h, p, q, state.h, u_old, dt)
+            rel = r * dt / h
+            residual, largest = _rms(rel), float(np.max(np.abs(rel)))
+            if previous is not None and residual > self.backtrack_growth * previous[2] and stats["backtracks"] < 4:
+                # the update overshot (the increment operator is a local model of the
+                # Jacobian): go back three quarters of the way, restart the mixing
+                stats["backtracks"] += 1
+                q0, apex0 = previous[0], previous[1]
+                q, apex = q0 + 0.25 * (q - q0), apex0 + 0.25 * (apex - apex0)
+                h, w = e.thickness(q, apex)
+                mixer = Anderson(self.anderson_depth)
+                continue
+            previous = (q, apex, residual)
+            if h_assembled is None or np.max(np.abs(np.log(h / h_assembled))) > self.reassemble:
+                self._assemble(h, dpi, dt, p, distributive)
+                h_assembled = h.copy()
+                stats["assemblies"] += 1
+            gmres_before = self.linear_iterations
+            try:
+                if distributive:
+                    dh, dq, dD = self._distributive_increment(r)
+                else:
+                    dh = self.increment(r)
+            except (LinearSolveError, RuntimeError) as err:
+                return failed(f"iteration {it}: {err}", it, residual)
+            stats["gmres"] += self.linear_iterations - gmres_before
+            change = _rms(dh / h)
+            history.append(max(residual, change))
+            if not np.isfinite(history[-1]):
+                return failed(f"non-finite residual at iteration {it}", it, np.inf)
+            if (residual < self.tolerance and change < self.tolerance
+                    and largest < self.max_norm_factor * self.tolerance):
+                new = e.state(t_step, h, q, w, apex)
+                outflow = -dt * e.grid.integral(net_div)
+                stats["largest"] = largest
+                return StepResult(new, dt, True, it, residual, outflow=outflow, history=history)
+            if history[-1] > max(self.diverge_factor * min(history), 10.0):
+                return failed(f"the fixed point diverged: residual {history[-1]:.2e} at iteration {it}, "
+                              f"more than {self.diverge_factor:g} x its best {min(history):.2e}", it, history[-1])
+            doomed = self._doomed(history)
+            if doomed:
+                return failed(doomed, it, history[-1])
+            if not distributive:
+                try:
+                    dq, dD = e.traction_increment(dh, self.traction_tolerance)
+                except RuntimeError as err:
+                    return failed(f"iteration {it}: {err}", it, residual)
+            stats["cg"] += getattr(e.operator, "last_iterations", 0)
+            x = np.append(q.ravel(), apex)
+            f = np.append(dq.ravel(), dD)
+            x_next = mixer(x, f, dh / h)
+            q_next, apex_next = x_next[:-1].reshape(q.shape), float(x_next[-1])
+            h_next, w_next = e.thickness(q_next, apex_next)
+            if not (h_next > 0).all():
+                # Anderson overshoot into h <= 0: restart the mixing from the plain increment,
+                # shortened to at most half the way to h = 0 in every cell
+                mixer = Anderson(self.anderson_depth)
+                shrinking = dh < 0
+                reach = float(np.min(h[shrinking] / -dh[shrinking])) if shrinking.any() else np.inf
+                lam = min(1.0, 0.5 * reach)
+                q_next, apex_next = q + lam * dq, apex + lam * dD
+                h_next, w_next = e.thickness(q_next, apex_next)
+                if not (h_next > 0).all():
+                    return failed(f"iteration {it}: the film closed (h <= 0) even on a shortened increment",
+                                  it, history[-1])
+            q, apex, h, w = q_next, apex_next, h_next, w_next
+        return failed(f"fixed point did not converge in {self.max_iterations} iterations "
+                      f"(residual {history[-1]:.2e} > tolerance {self.tolerance:.1e})",
+                      self.max_iterations, history[-1])
+
+    def _doomed(self, history, window=6, margin=1.5):
+        """Why the step cannot converge in its remaining iterations, or "" (rate over ``window``)."""
+        n = len(history)
+        if n < 2 * window:
+            return ""
+        rate = (history[-1] / history[-1 - window]) ** (1.0 / window)
+        if rate < 1.0:
+            needed = math.log(self.tolerance / history[-1]) / math.log(rate)
+            if needed <= margin * (self.max_iterations - n):
+                return ""
+        return (f"the fixed point stalls (contraction {rate:.3f} per iteration over the last {window}, "
+                f"residual {history[-1]:.2e}); stopped after {n} of {self.max_iterations} iterations")
+
+
+class RigidSecant:
+    """Backward Euler for a rigid sphere, ``D = D_n + dt F / Phi(D)`` with
+    ``Phi(D) = integral phi dA`` and ``div(M(D + g0) grad phi) = 1``, by the secant method.
+
+    The apex must stay above the substrate's highest point; a contact zone sqrt(2 R D)
+    narrower than ``min_cells`` cells is under-resolved (a ResolutionWarning, once)."""
+
+    def __init__(self, equations, tolerance=1e-6, max_iterations=60, linear_tolerance=1e-10, min_cells=4):
+        self.equations = equations
+        self.tolerance = float(tolerance)
+        self.max_iterations = int(max_iterations)
+        self.min_cells = min_cells
+        g = equations.grid
+        self._phi = fipy.CellVariable(mesh=g.mesh, name="phi")
+        self._phi.constrain(0.0, g.open_faces)
+        eq = fipy.DiffusionTerm(coeff=equations.face_mobility, var=self._phi) == 1.0
+        self.linear = AssembledSolver(eq, self._phi, rtol=linear_tolerance, maxiter=400)
+        self.ceiling = float(equations.topography.max())
+        self._warned = False
+        self.last_stats = {}
+
+    def flow(self, apex):
+        """``Phi(D)`` (m^4/(Pa s)) and phi for the film ``h = D + g0``."""
+        e, g = self.equations, self.equations.grid
+        e.set_thickness(apex + e.g0)
+        self.linear.assemble()
+        phi = g.from_fipy(self.linear.solve(what="the rigid-sphere flow potential"))
+        return g.integral(phi), phi
+
+    def state(self, apex, rate, time, phi=None):
+        """The rigid state at apex D and approach rate dD/dt: ``p_f = (dD/dt) phi``."""
+        from .state import FilmState
+
+        h = apex + self.equations.g0
+        p = np.zeros_like(h) if phi is None else rate * phi
+        return FilmState(time, h, p, np.zeros_like(h), p.copy(), float(apex))
+
+    def _check_resolution(self, apex):
+        e = self.equations
+        zone = math.sqrt(2 * e.sphere_radius * max(apex - self.ceiling, 0.0))
+        if not self._warned and zone < self.min_cells * e.grid.dx:
+            from .coupling import ResolutionWarning
+
+            self._warned = True
+            warnings.warn(f"the rigid sphere's contact zone sqrt(2 R D) = {zone:.3g} m spans fewer than "
+                          f"{self.min_cells} cells (dx = {e.grid.dx:.3g} m): the squeeze is under-resolved",
+                          ResolutionWarning, stacklevel=4)
+
+    def step(self, state, dt, guess=None):
+        """One step of ``dt`` (s); ``guess`` (a FilmState) supplies the second secant point."""
+        d_old = state.apex
+        force = self.equations.force
+
+        def f(d):
+            Phi, phi = self.flow(d)
+            return d - d_old - dt * force / Phi, Phi, phi
+
+        history = []
+
+        def failed(message, it, residual):
+            return StepResult(state, dt, False, it, residual, history=history, message=message)
+
+        try:
+            d0 = d_old
+            f0, *_ = f(d0)
+            # second secant point: the predictor, else explicit Euler, kept above the substrate
+            d1 = guess.apex if guess is not None and guess.apex != d_old else d_old - f0
+            if not d1 > self.ceiling:
+                d1 = self.ceiling + 0.5 * (d_old - self.ceiling)
+        except LinearSolveError as err:
+            return failed(str(err), 0, np.inf)
+        for it in range(1, self.max_iterations + 1):
+            if not d1 > self.ceiling:
+                return failed(f"the sphere reached the substrate (apex {d1:.3g} m <= substrate top "
+                              f"{self.ceiling:.3g} m)", it, np.inf)
+            try:
+                f1, Phi, phi = f(d1)
+            except LinearSolveError as err:
+                return failed(str(err), it, np.inf)
+            history.append(abs(f1) / abs(d_old))
+            if history[-1] < self.tolerance:
+                self._check_resolution(d1)
+                new = self.state(d1, force / Phi, state.time + dt, phi)
+                outflow = -(self.equations.grid.integral(new.h) - self.equations.grid.integral(state.h))
+                return StepResult(new, dt, True, it, history[-1], outflow=outflow, history=history)
+            d0, d1, f0 = d1, d1 - f1 * (d1 - d0) / (f1 - f0), f1
+        return failed("rigid-sphere secant iteration did not converge", self.max_iterations, history[-1])

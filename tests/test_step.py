@@ -1,0 +1,91 @@
+"""The production step (filmflow.fixedpoint) and its failure modes: every linear solve is
+checked, a diverging iteration stops early, the accepted state meets the tolerance in the
+max norm too, the rigid apex stays above the substrate, and the undeformed start is a
+consistent state."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from elastic import reference as ref
+from filmflow.coupling import CoupledFilm, ResolutionWarning
+from filmflow.fixedpoint import FixedPoint
+from filmflow.grid import FilmGrid
+
+ETA = 0.2646
+E, NU, RS, A = 1.365e6, 0.499, 0.56e-3, 70e-6
+FORCE = ref.hertz_force(A, RS, E / (1 - NU**2))
+
+
+def soft(cells=64, **kw):
+    return CoupledFilm(FilmGrid(2.5 * A, cells, "quarter"), E, NU, RS, ETA, FORCE, **kw)
+
+
+def test_a_linear_solve_that_misses_its_tolerance_rejects_the_step():
+    model = soft()
+    state = model.hertz_state(0.3e-6)
+    model.scheme.linear.rtol, model.scheme.linear.maxiter = 1e-12, 2
+    result = model.step(state, 1e-3)
+    assert not result.converged and "GMRES" in result.message and "did not reach" in result.message
+
+
+def test_accepted_step_meets_the_tolerance_in_the_max_norm():
+    # recompute the residual of the accepted state from its fields, independently of the scheme
+    model = soft(tolerance=1e-6)
+    state = model.hertz_state(0.3e-6)
+    result = model.step(state, 2e-3)
+    assert result.converged
+    e, new = model.equations, result.state
+    h, w = e.thickness(new.q, new.apex)
+    np.testing.assert_allclose(h, new.h, rtol=1e-12)
+    u_old = e.tangential_displacement(state.q)
+    r, _ = e.residual(new.h, new.p, new.q, state.h, u_old, 2e-3)
+    rel = r * 2e-3 / new.h
+    assert np.sqrt(np.mean(rel**2)) < 1e-6
+    assert np.abs(rel).max() < 100 * 1e-6
+    assert abs(e.load_error(new.q)) < 1e-9
+
+
+def test_a_diverging_fixed_point_stops_early():
+    # a plain fixed point (no mixing) with the film-form increment only, on a long step:
+    # it diverges, and must say so long before max_iterations
+    model = soft()
+    state = model.hertz_state(0.3e-6)
+    scheme = FixedPoint(model.equations, tolerance=1e-8, max_iterations=200, anderson_depth=0, backtrack_growth=np.inf,
+                        distributive=False)
+    result = scheme.step(state, 1.0)
+    assert not result.converged and result.iterations < 60
+    assert "diverged" in result.message or "stalls" in result.message
+
+
+def test_undeformed_start_is_consistent_and_has_no_flat_punch_edge():
+    model = soft()
+    s = model.undeformed_state(2e-6)
+    e = model.equations
+    h, _ = e.thickness(s.q, s.apex)
+    np.testing.assert_allclose(h, s.h, rtol=1e-12)
+    assert abs(e.load_error(s.q)) < 1e-9
+    # the squeeze pressure peaks at the apex and vanishes at the open boundary (the flat
+    # punch of the undeformed h carried the load with a corner traction 18x the centre's)
+    assert s.p[0, 0] == pytest.approx(s.p.max())
+    assert abs(s.p[-1, -1]) < 0.05 * s.p[0, 0]
+
+
+def test_rigid_apex_never_goes_below_the_substrate():
+    model = CoupledFilm(FilmGrid(0.5e-3, 64, "quarter"), 1e6, 0.5, 1e-3, ETA, 1e-3, rigid=True, tolerance=1e-8)
+    state = model.undeformed_state(1e-6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ResolutionWarning)
+        for dt in (1e-1, 1.0, 10.0):
+            result = model.step(state, dt)
+            assert (not result.converged) or result.state.apex > 0
+            if not result.converged:
+                assert "substrate" in result.message or "secant" in result.message
+
+
+def test_rigid_contact_zone_below_a_few_cells_warns():
+    model = CoupledFilm(FilmGrid(0.5e-3, 32, "quarter"), 1e6, 0.5, 1e-3, ETA, 1e-3, rigid=True, tolerance=1e-8)
+    state = model.undeformed_state(20e-9)  # sqrt(2 R D) = 6 um against dx = 31 um
+    with pytest.warns(ResolutionWarning, match="contact zone"):
+        model.step(state, 1e-6)
