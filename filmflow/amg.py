@@ -1,16 +1,13 @@
-"""pyamg smoothed-aggregation preconditioner for FiPy's SciPy Krylov solvers, with the
-hierarchy kept across solves.
+"""The film's linear solves: a FiPy-assembled matrix, a pyamg smoothed-aggregation hierarchy
+built on it, GMRES preconditioned by its V-cycle, every solve checked (AssembledSolver).
 
-Inside a time step the film matrix changes little from one fixed-point iteration to the
-next, so a hierarchy built for an earlier matrix is still a good preconditioner (the Krylov
-method corrects the difference). The hierarchy is rebuilt when the last solve needed more
-than ``growth`` times the Krylov iterations of the first solve after the last build (plus
-``slack``), or after ``max_reuse`` uses.
+Setup and solve are separate, as in pyamg itself: the hierarchy is built once per assembly
+and reused for every right-hand side until the next assembly. The build is seeded (see
+_seeded) so that runs are bitwise reproducible between processes.
 """
 
 import numpy as np
 import pyamg
-from fipy.solvers.scipy.preconditioners.scipyPreconditioner import ScipyPreconditioner
 
 
 # Seed of numpy's legacy global generator while a hierarchy is built (see _seeded).
@@ -32,41 +29,6 @@ def _seeded(build, *args, **kwargs):
         return build(*args, **kwargs)
     finally:
         np.random.set_state(state)
-
-
-class ReusedAMGPreconditioner(ScipyPreconditioner):
-    def __init__(self, growth=1.5, slack=5, max_reuse=200, **amg_options):
-        self.growth = growth
-        self.slack = slack
-        self.max_reuse = max_reuse
-        self.amg_options = amg_options
-        self.hierarchy = None
-        self.builds = 0
-        self.uses = 0
-        self._since_build = 0
-        self._baseline = None
-        self.last_iterations = 0
-
-    def invalidate(self):
-        """Force a rebuild at the next solve (e.g. after a large change of time step)."""
-        self.hierarchy = None
-
-    def _applyToMatrix(self, matrix):
-        if self._since_build == 1:
-            self._baseline = self.last_iterations
-        stale = (self.hierarchy is None or self._since_build >= self.max_reuse
-                 or (self._baseline is not None
-                     and self.last_iterations > self.growth * self._baseline + self.slack)
-                 or self.hierarchy.levels[0].A.shape != matrix.shape)
-        if stale:
-            # copy: FiPy reassembles its matrix in place, which would corrupt the finest level
-            self.hierarchy = _seeded(pyamg.smoothed_aggregation_solver, matrix.tocsr(copy=True), **self.amg_options)
-            self.builds += 1
-            self._since_build = 0
-            self._baseline = None
-        self._since_build += 1
-        self.uses += 1
-        return self.hierarchy.aspreconditioner(cycle="V"), matrix
 
 
 class LinearSolveError(RuntimeError):

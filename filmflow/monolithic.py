@@ -161,7 +161,7 @@ class MonolithicFilm:
         # assembled once per Newton iteration (the iterate's mobility and Pi'), reused by
         # every preconditioner application of that iteration
         if ctx.get("assembled_for") is not it:
-            self._increment._assemble(it["h"], it["dpi"], ctx["dt"], it["p"])
+            self._increment._assemble(it["h"], it["dpi"], ctx["dt"], it["p"], False)
             ctx["assembled_for"] = it
         # one V-cycle of the AMG hierarchy of FiPy's matrix: a fixed linear operator, as a
         # preconditioner of (non-flexible) GMRES must be; an inner GMRES was 1.7-5x dearer

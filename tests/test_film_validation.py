@@ -224,7 +224,7 @@ def test_tangential_displacement_vanishes_at_half():
 
 
 def test_surface_velocity_term_at_nu_03():
-    """Undeformed start, 8 steps to 5 ms (the load concentrates at the centre: p_c -> 0.8 p0).
+    """Flat-punch start, to 4.9 ms (the load concentrates at the centre: p_c -> 0.8 p0).
 
     The elastomer surface moves radially inward as the traction builds (Johnson 3.41:
     u_r = -(1 - 2nu)(1 + nu) p r / (2 E) under a uniform disc load), so v_e converges on the
@@ -239,7 +239,9 @@ def test_surface_velocity_term_at_nu_03():
         model = soft_model(32, 2.5 * A, poisson=nu, tolerance=1e-8, max_iterations=150,
                            surface_velocity=sv)
         assert model.surface_velocity is sv
-        start = model.undeformed_state(GAP)
+        # the undeformed film h = D + g0 held by the elastomer as a flat punch: the traction
+        # then moves from the domain edge to the centre, and the surface strain with it
+        start = model.state_from_thickness(model.g0 + GAP, 0.0)
         # the same march to t = 1e-4 (1.5^8 - 1) / 0.5 = 4.9 ms for both runs (a retried
         # step would give the two runs different time grids: it must not happen)
         state, failures = march(model, start, 1e-4, 1e-4 * (1.5**8 - 1) / 0.5)
@@ -259,4 +261,4 @@ def test_surface_velocity_term_at_nu_03():
     # much smaller than the normal elastic motion of the surface at the centre
     dw = abs(dg.center_value(g, off.w) - dg.center_value(g, start.w))
     assert d_sv < 0.05 * dw, (d_sv, dw)
-    print(f'surface velocity: d_sv {d_sv:.3e} estimate {estimate:.3e} dw {dw:.3e} dh_normal {hc(off) - hc(start):.3e}')
+    print(f'surface velocity: d_sv {d_sv:.3e} estimate {estimate:.3e} dw {dw:.3e}')
