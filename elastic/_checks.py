@@ -57,3 +57,27 @@ def field(name, array, shape):
     if not np.isfinite(a).all():
         raise ValueError(f"{name} contains NaN or infinite values")
     return a
+
+
+def output_dir(name, path):
+    """Check that directory ``path`` exists or can be created, and can take files, before any
+    work; return it as a ``pathlib.Path``. Creates nothing: the nearest existing ancestor is
+    probed with a temporary sub-directory that is removed at once."""
+    import os
+    import pathlib
+    import tempfile
+
+    path = pathlib.Path(path)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{name} {str(path)!r} exists and is not a directory")
+    ancestor = path.absolute()
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ValueError(f"{name} {str(path)!r} cannot be created: {str(ancestor)!r} is a file, not a directory")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".write-probe-", dir=ancestor))
+    except OSError as err:
+        raise ValueError(f"{name} {str(path)!r} is not writable: cannot create a directory in "
+                         f"{str(ancestor)!r} ({err.strerror})") from None
+    return path

@@ -12,12 +12,32 @@ import sys
 
 import numpy as np
 
-from . import reference, unitcell
+from . import _checks, reference, unitcell
 from .operators import FreeHalfSpace
+
+
+# demo grid: the contact diameter spans cells/2; 16 cells put 8 across it (centre error 0.9%,
+# measured: 6% at 8 cells); 4096 keeps the doubled FFT grid (8192^2 complex) within 1 GB
+DEMO_CELLS = (16, 4096)
+
+
+def _check_demo(args):
+    """Every demo option in range, named as on the command line, before any work."""
+    lo, hi = DEMO_CELLS
+    if not (lo <= args.cells <= hi and args.cells % 2 == 0):
+        raise ValueError(f"--cells must be an even integer in [{lo}, {hi}] (the contact diameter spans "
+                         f"cells/2), got {args.cells}")
+    for option, value in (("--width", args.width), ("--young", args.young), ("--sphere-radius", args.sphere_radius)):
+        _checks.positive(option, value)
+    if not -1 < args.poisson <= 0.5:
+        raise ValueError(f"--poisson must lie in (-1, 0.5], got {args.poisson!r}")
+    if args.out:
+        _checks.output_dir("--out", args.out)
 
 
 def _demo(args):
     """Hertz pressure on the free half-space operator against the analytic displacement."""
+    _check_demo(args)
     n, length = args.cells, args.width
     op = FreeHalfSpace((n, n), (length, length), args.young, args.poisson)
     x = (np.arange(n) + 0.5 - n / 2) * length / n
@@ -59,7 +79,8 @@ def _demo(args):
 
 def _add_demo(sub):
     p = sub.add_parser("demo", help="Hertz pressure on the free half-space: FFT operator vs analytic")
-    p.add_argument("--cells", type=int, default=256, help="grid cells per side (default 256)")
+    p.add_argument("--cells", type=int, default=256,
+                   help=f"grid cells per side, even, in [{DEMO_CELLS[0]}, {DEMO_CELLS[1]}] (default 256)")
     p.add_argument("--width", type=float, default=1e-3, help="domain side in m (default 1e-3)")
     p.add_argument("--young", type=float, default=1.365e6, help="Young's modulus E in Pa (default 1.365e6)")
     p.add_argument("--poisson", type=float, default=0.499, help="Poisson ratio (default 0.499)")
@@ -104,8 +125,8 @@ def _unitcell(args):
     """Steady unit-cell contact of the pillar array (issue 3)."""
     result = unitcell.solve_unitcell(pressure=args.pressure, **_pillar_kwargs(args)).summary()
     if not result["converged"]:
-        print(f"elastic unitcell: warning: NOT converged (residual {result['residual']:.2e} after "
-              f"{result['iterations']} iterations)", file=sys.stderr)
+        print(f"elastic unitcell: error: NOT converged (residual {result['residual']:.2e} after "
+              f"{result['iterations']} iterations); the numbers below are not an answer", file=sys.stderr)
     return result
 
 
@@ -155,7 +176,7 @@ def _figures(args):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    out = pathlib.Path(args.out)
+    out = _checks.output_dir("--out", args.out)
     out.mkdir(parents=True, exist_ok=True)
     um = 1e6
     pressure = 1e5
@@ -259,7 +280,8 @@ def main(argv=None):
         sys.stdout.write("\n")
     else:
         _print_human(result)
-    return 0
+    # an answer that did not reach its tolerance is a failure, whatever was printed
+    return 1 if result.get("converged") is False else 0
 
 
 if __name__ == "__main__":

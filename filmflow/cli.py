@@ -20,6 +20,13 @@ from types import SimpleNamespace
 from .config import Config, demo_config, load_config
 
 
+def _check_out(path):
+    """``--out`` is a directory that exists or can be created, and takes files (creates nothing)."""
+    from elastic._checks import output_dir  # the elastic package loads its FFT operators
+
+    return output_dir("--out", path)
+
+
 def _log(args, *text):
     if not getattr(args, "quiet", False):
         print(*text)
@@ -30,6 +37,7 @@ def _execute(args, config):
     from .driver import RunError, run
     from .io import RunWriter, check_output_dir
 
+    _check_out(args.out)
     check_output_dir(args.out, args.overwrite)
     # FiPy and the kernels: only once the input is known good
     from .coupling import build_model
@@ -85,11 +93,17 @@ def _compare(args):
     """Both schemes on one configuration: DIR/compare.json and the two comparison plots."""
     import json
 
+    from .compare import check_tolerance
+
     config = load_config(args.config)
-    report_path = pathlib.Path(args.out) / "compare.json"
+    # every option checked before the expensive run, so that nothing computed is lost
+    tolerances = ([check_tolerance("--tolerances", t.strip()) for t in args.tolerances.split(",")]
+                  if args.tolerances is not None else None)
+    if args.reference_tolerance is not None:
+        check_tolerance("--reference-tolerance", args.reference_tolerance)
+    report_path = _check_out(args.out) / "compare.json"
     if report_path.exists() and not args.overwrite:
         raise ValueError(f"{str(report_path)!r} exists; choose another --out or pass --overwrite")
-    tolerances = [float(t) for t in args.tolerances.split(",")] if args.tolerances else None
     from .compare import compare  # FiPy: only once the input is known good
 
     report = compare(config, args.out, tolerances=tolerances, reference_tolerance=args.reference_tolerance)
@@ -196,9 +210,7 @@ def _paper(args):
 
     if args.jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
-    out = pathlib.Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"output directory {str(out)!r} exists and is not a directory")
+    out = _check_out(args.out)
     periods = FIGURE_PERIODS[args.figure]
     _log(args, f"figure {args.figure}: {len(periods)} cases ({'quick' if args.quick else 'full'} settings) "
                f"in {out}, {args.jobs} process(es)")

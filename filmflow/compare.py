@@ -77,6 +77,17 @@ def _count_linear(model):
     return counter
 
 
+def check_tolerance(name, value):
+    """``value`` as a float in (0, 1) (a relative tolerance); ValueError naming ``name`` otherwise."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: {value!r} is not a number; a tolerance lies in (0, 1)") from None
+    if not 0 < v < 1:
+        raise ValueError(f"{name} = {value!r} is out of range; a tolerance lies in (0, 1)")
+    return v
+
+
 def _with_tolerance(config, tolerance):
     return dataclasses.replace(config, solver=dataclasses.replace(config.solver, tolerance=float(tolerance)))
 
@@ -119,7 +130,9 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     from .driver import RunError, run
     from .monolithic import MonolithicFilm
 
-    tolerances = [float(t) for t in (tolerances or [])]
+    tolerances = [check_tolerance("tolerances", t) for t in (tolerances or [])]
+    if reference_tolerance is not None:
+        reference_tolerance = check_tolerance("reference_tolerance", reference_tolerance)
     ref_tol = reference_tolerance or min([config.solver.tolerance] + tolerances)
 
     # 1. the sequential scheme with its own step control

@@ -78,22 +78,24 @@ def _coerce(section, f, value):
                 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
             raise ValueError(f"{name} must be a pair of numbers [n, m], got {value!r}")
         return tuple(float(v) for v in value)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{name} must be a number ({meta['unit']}), got {value!r}")
+    unit = f" {meta['unit']}" if meta["unit"] else ""
     if kind is int:
-        if isinstance(value, float):
-            raise ValueError(f"{name} must be an integer, got {value!r}")
+        what = "an even integer" if meta["even"] else "an integer"
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{name} must be {what} in {_range_text(meta)}{unit}, got {value!r}")
         if meta["even"] and value % 2:
-            raise ValueError(f"{name} must be an even integer, got {value!r}")
+            raise ValueError(f"{name} must be {what} in {_range_text(meta)}{unit}, got {value!r}")
+    elif isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{name} must be a number in {_range_text(meta)}{unit}, got {value!r}")
     else:
         value = float(value)
     if math.isnan(value) or (math.isinf(value) and not (meta["allow_inf"] and value > 0)):
-        raise ValueError(f"{name} = {value!r} is not allowed; allowed range {_range_text(meta)} {meta['unit']}")
+        raise ValueError(f"{name} = {value!r} is not allowed; allowed range {_range_text(meta)}{unit}")
     lo, hi = meta["low"], meta["high"]
     bad_lo = lo is not None and (value <= lo if meta["low_open"] else value < lo)
     bad_hi = hi is not None and (value >= hi if meta["high_open"] else value > hi)
     if bad_lo or bad_hi:
-        raise ValueError(f"{name} = {value!r} is out of range; allowed {_range_text(meta)} {meta['unit']}")
+        raise ValueError(f"{name} = {value!r} is out of range; allowed {_range_text(meta)}{unit}")
     return value
 
 
@@ -363,6 +365,15 @@ class Config:
 
     def _check(self):
         s, d = self.substrate, self.domain
+        if self.elastomer.rigid:
+            # the rigid sphere has no elastic state: no Hertz flattening, and a disjoining
+            # pressure would need the elastomer to carry Pi (filmflow.coupling refuses both)
+            if self.time.start == "hertz":
+                raise ValueError('time.start = "hertz" needs a deformable elastomer; with elastomer.rigid = true '
+                                 'use time.start = "undeformed"')
+            if self.wetting.enabled:
+                raise ValueError("wetting.enabled = true needs a deformable elastomer (elastomer.rigid = false); "
+                                 "the rigid sphere models a fully wetting film only")
         if not s.flat:
             cells_across = s.edge_width / d.dx
             if cells_across < CELLS_PER_EDGE:

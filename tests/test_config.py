@@ -86,7 +86,7 @@ def test_cross_check_array_must_fit_and_contact_spot_inside_domain():
     with pytest.raises(ValueError, match=r"domain is too small.*Hertz contact radius"):
         Config.from_dict({"domain": {"half_width": 100e-6}})
     # a rigid sphere has no Hertz spot: no such check
-    Config.from_dict({"domain": {"half_width": 100e-6}, "elastomer": {"rigid": True}})
+    Config.from_dict({"domain": {"half_width": 100e-6}, "elastomer": {"rigid": True}, "time": {"start": "undeformed"}})
 
 
 def test_pillars_must_not_overlap():
