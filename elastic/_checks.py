@@ -70,8 +70,8 @@ def output_dir(name, path):
     path = pathlib.Path(path)
     if path.exists() and not path.is_dir():
         raise ValueError(f"{name} {str(path)!r} exists and is not a directory")
-    ancestor = path.absolute()
-    while not ancestor.exists():
+    ancestor = path
+    while not ancestor.exists():  # ends at "." or "/" at the latest
         ancestor = ancestor.parent
     if not ancestor.is_dir():
         raise ValueError(f"{name} {str(path)!r} cannot be created: {str(ancestor)!r} is a file, not a directory")

@@ -411,8 +411,8 @@ class Config:
                                                 (defect.x != 0 or defect.y != 0)))
                          if on]
         if heterogeneous and d.symmetry != "none":
-            raise ValueError(f"domain.symmetry = {d.symmetry!r} assumes mirror symmetry, which "
-                             f"{' and '.join(heterogeneous)} break; use domain.symmetry = \"none\"")
+            raise ValueError(f"domain.symmetry = {d.symmetry!r} assumes mirror symmetry, broken by "
+                             f"{' and '.join(heterogeneous)}; use domain.symmetry = \"none\"")
         if defect.enabled:
             if not wet.enabled:
                 raise ValueError("defect.enabled = true needs wetting.enabled = true (the defect is a change of W)")
