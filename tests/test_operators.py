@@ -199,6 +199,52 @@ def test_bonded_layer_thin_limit(nu):
         assert layer.compliance_symbol[0, 0] == 0.0
 
 
+def layer_mode_compliance(k, H, young, poisson):
+    """w / q of the traction mode q cos(k x) on a layer bonded at z = H to a rigid base,
+    frictionless top, from the Navier equations solved numerically (plane strain along k):
+    u_x = U(z) sin(k x), u_z = W(z) cos(k x), z into the layer,
+    mu (U'' - k^2 U) - (lam + mu) k (k U + W') = 0,  (lam + 2 mu) W'' = mu k^2 W - (lam + mu) k U'.
+    Shot from the base (U = W = 0, two unknown slopes) to the top, where sigma_xz = 0
+    (U' = k W) and sigma_zz = lam (k U + W') + 2 mu W' = -q. Independent of the closed form."""
+    import scipy.integrate
+
+    mu = young / (2 * (1 + poisson))
+    lam = young * poisson / ((1 + poisson) * (1 - 2 * poisson))
+
+    def rhs(z, y):
+        U, dU, W, dW = y
+        return [dU, k**2 * U + (lam + mu) / mu * k * (k * U + dW), dW, (mu * k**2 * W - (lam + mu) * k * dU) / (lam + 2 * mu)]
+
+    top = []
+    for slopes in ((1.0, 0.0), (0.0, 1.0)):
+        sol = scipy.integrate.solve_ivp(rhs, (H, 0.0), [0.0, slopes[0], 0.0, slopes[1]], rtol=1e-12, atol=1e-30,
+                                        method="DOP853")
+        top.append(sol.y[:, -1])
+    # [shear-free, normal stress] rows for the two basis solutions; load q = 1
+    A = np.array([[b[1] - k * b[2] for b in top], [lam * (k * b[0] + b[3]) + 2 * mu * b[3] for b in top]])
+    c = np.linalg.solve(A, [0.0, -1.0])
+    return c[0] * top[0][2] + c[1] * top[1][2]
+
+
+@pytest.mark.parametrize("nu", [0.0, 0.3, 0.45, 0.49])
+def test_bonded_layer_symbol_solves_the_layer_equations(nu):
+    # the compliance 2 S(kH) / (E* k) of BondedLayer against the numerical solution of the
+    # Navier equations of the layer, from thin (kH = 0.05) to half-space-like (kH = 6)
+    n, H = 64, L / 8
+    layer = elastic.BondedLayer((n, n), (L, L), E, nu, thickness=H)
+    picks = [(1, 0), (2, 0), (4, 0), (8, 0), (3, 4), (16, 0), (31, 0)]
+    ks = [float(layer.k[i, j]) for i, j in picks]
+    assert min(ks) * H < 0.8 and max(ks) * H > 5
+    Es = E / (1 - nu**2)
+    for (i, j), k in zip(picks, ks):
+        # as S = compliance E* k / 2 (dimensionless: pytest.approx's absolute 1e-12 would
+        # swallow any error in a compliance of 1e-10 m/Pa)
+        numeric = layer_mode_compliance(k, H, E, nu) * Es * k / 2
+        assert layer.compliance_symbol[i, j] * Es * k / 2 == pytest.approx(numeric, rel=1e-7, abs=0), (k * H, nu)
+    # the shooting itself reproduces the half-space, S = 1, for a deep layer
+    assert layer_mode_compliance(ks[0], 40 / ks[0], E, nu) * Es * ks[0] / 2 == pytest.approx(1.0, rel=1e-7, abs=0)
+
+
 def test_bonded_layer_single_mode_and_uniform_compression():
     n, H, nu, q0 = 64, L / 6, 0.3, 1e3
     layer = elastic.BondedLayer((n, n), (L, L), E, nu, thickness=H)
@@ -206,7 +252,7 @@ def test_bonded_layer_single_mode_and_uniform_compression():
     X, _ = np.meshgrid(x, x, indexing="ij")
     k = 2 * np.pi * 3 / L
     w = layer.displacement(200.0 + q0 * np.cos(k * X))
-    amp = ref.fourier_mode_displacement(q0, k, layer.contact_modulus, thickness=H, poisson=nu)
+    amp = q0 * layer_mode_compliance(k, H, E, nu)
     uniform = 200.0 * ref.thin_layer_compliance(0.0, H, E, nu)
     assert np.allclose(w, uniform + amp * np.cos(k * X), atol=1e-10 * amp)
     assert np.allclose(layer.traction(w), 200.0 + q0 * np.cos(k * X), atol=1e-8 * q0)
