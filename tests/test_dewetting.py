@@ -1,13 +1,23 @@
 """Dewetting under the soft sphere: nucleation at the chemical defect, the shape of the dry spot
 and its growth (MODEL.md sections 3, 7), on :func:`filmflow.paper.small_flat_case` (the demo's
-contact, a = 35 um at p0 = 145 kPa, h* = 50 nm, a 6 um defect of theta_d = 90 deg)."""
+contact, a = 35 um at p0 = 145 kPa, h* = 50 nm, a 6 um defect of theta_d = 90 deg).
+
+Resolution, stated rather than hidden: the contact-line zone E* h*^2 / W = 1.5 um spans 0.82
+cells at 64 cells (1.6 at 128), below the 2 cells the configuration warns about, so the grid
+pins the contact line and the speed of the spot is not converged. The claims below are the
+ones that hold on any grid: where the spot nucleates (the defect, and nowhere without it),
+the symmetry of the discrete equations, a dry area that never shrinks and the load balance.
+The growth rate is claimed only by the refinement test (marked slow), as a grid-to-grid
+agreement. A resolved case (h* = 80 nm, 2.1 cells at 64) dewets differently: a dry ring at
+the rim of the dimple joins the spot and the whole contact dries at t = 0.38 s."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 
-from filmflow.coupling import build_model
+from filmflow.coupling import ResolutionWarning, build_model
 from filmflow.diagnostics import dry_mask, dry_threshold
 from filmflow.driver import run
 from filmflow.paper import small_flat_case
@@ -38,7 +48,9 @@ class MemoryWriter:
 
 def simulate(changes):
     cfg = FLAT.updated({"output": {"every": 1}, **changes})
-    with pytest.warns(UserWarning, match="contact-line zone"):
+    with warnings.catch_warnings():
+        # under-resolved on purpose (module docstring): the claims here do not rest on it
+        warnings.simplefilter("ignore", ResolutionWarning)
         model = build_model(cfg)
     writer = MemoryWriter()
     summary = run(model, writer)

@@ -39,16 +39,25 @@ def test_rigid_sphere_follows_taylor_force_law():
 
 
 def test_rigid_sphere_error_falls_at_second_order():
+    # force error e(n) = T + C / n^2: T, the open boundary's share (p = 0 at x, y = L instead of
+    # at infinity), is the same on every grid, so three grids give the order and T
     errors = []
-    for cells in (128, 256):
+    for cells in (64, 128, 256):
         model = rigid(cells, half_width=0.8e-3)
         state = model.undeformed_state(H0)
         new = model.step(state, 2e-4).state
         force = fref.taylor_force(ETA, R, new.apex, (new.apex - state.apex) / 2e-4)
         errors.append(force / F - 1)
-    # the remaining 0.4% is the truncated pressure tail, the same at both resolutions
-    truncation = 0.004
-    assert (errors[0] - truncation) / (errors[1] - truncation) > 3.0, errors
+    e1, e2, e3 = errors
+    ratio = (e1 - e2) / (e2 - e3)   # 4 for second order (measured 4.1)
+    assert 3.3 < ratio < 4.8, errors
+    truncation = e3 - (e2 - e3) / (ratio - 1)
+    # independent bracket: the axisymmetric film with p = 0 at radius r_b carries
+    # (1 - D / h(r_b))^2 of Taylor's force, h(r) = D + r^2 / (2 R); the square of half width L
+    # lies between the circles r_b = L and r_b = sqrt(2) L (measured T = 0.51%)
+    def deficit(r_b):
+        return 1 / (1 - H0 / (H0 + r_b**2 / (2 * R))) ** 2 - 1
+    assert deficit(np.sqrt(2) * 0.8e-3) < truncation < deficit(0.8e-3), (truncation, errors)
 
 
 def test_quarter_domain_matches_full_domain():
@@ -101,6 +110,11 @@ def test_outflow_is_the_flux_through_the_open_boundary(hertz_step):
     dV = g.integral(result.state.h) - g.integral(state.h)
     bound = model.tolerance * np.sqrt(np.mean(state.h**2)) * g.integral(np.ones(g.shape))
     assert abs(dV + result.outflow) < bound
+    # that bound (2.0e-18 m^3) exceeds |dV| (1.56e-18 m^3) and would pass with no outflow at
+    # all; the balance itself closes to 0.9% of dV at tolerance 1e-6 (2.4e-5 at 1e-9), so a
+    # missing outflow, or one 3% wrong, fails here
+    assert abs(dV) > 0.5 * bound
+    assert abs(dV + result.outflow) < 0.02 * abs(dV)
     h, p = result.state.h, result.state.p
     M = h**3 / (12 * ETA)
     # open faces of the quarter: x = L (last row) and y = L (last column); flux = M p / (dx/2)

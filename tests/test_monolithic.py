@@ -55,15 +55,23 @@ def test_jacobian_product_is_the_derivative_of_the_residual():
     assert abs(fl - jl) < 1e-6 * abs(jl)
 
 
-def test_both_solvers_agree_at_tight_tolerance():
-    seq, mono = soft(tolerance=1e-9), MonolithicFilm(soft(tolerance=1e-9))
-    s_seq = s_mono = seq.hertz_state(0.3e-6)
-    for _ in range(3):
-        r_seq, r_mono = seq.step(s_seq, 1e-4), mono.step(s_mono, 1e-4)
-        assert r_seq.converged and r_mono.converged, (r_seq.message, r_mono.message)
-        s_seq, s_mono = r_seq.state, r_mono.state
-        assert rel_diff(s_seq.h, s_mono.h) < 1e-6
-        assert abs(s_mono.apex - s_seq.apex) < 1e-6 * float(np.min(s_seq.h))
+def test_both_solvers_agree_in_proportion_to_the_tolerance():
+    # the same discrete equations: the two answers differ by the tolerance, not by a
+    # discretisation or modelling difference (measured 8e-9 at 1e-6, 1.1e-10 at 1e-9)
+    worst = {}
+    for tol in (1e-6, 1e-9):
+        seq, mono = soft(tolerance=tol), MonolithicFilm(soft(tolerance=tol))
+        s_seq = s_mono = seq.hertz_state(0.3e-6)
+        worst[tol] = 0.0
+        for _ in range(3):
+            r_seq, r_mono = seq.step(s_seq, 1e-4), mono.step(s_mono, 1e-4)
+            assert r_seq.converged and r_mono.converged, (r_seq.message, r_mono.message)
+            s_seq, s_mono = r_seq.state, r_mono.state
+            worst[tol] = max(worst[tol], rel_diff(s_seq.h, s_mono.h),
+                             abs(s_mono.apex - s_seq.apex) / float(np.min(s_seq.h)))
+        assert worst[tol] < tol, worst
+    # tightening the tolerance 1000-fold brings them at least 30 times closer
+    assert worst[1e-9] < worst[1e-6] / 30, worst
     # and the film really moved over the three steps (agreement is not h = h_n twice)
     assert rel_diff(seq.hertz_state(0.3e-6).h, s_mono.h) > 1e-2
 
