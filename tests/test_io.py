@@ -71,14 +71,16 @@ def test_snapshot_reads_back_with_scipy_units_and_time(tmp_path):
         assert b"film thickness" in f.variables["h"].long_name
 
 
-def test_snapshot_opens_in_xarray_if_available(tmp_path):
-    xr = pytest.importorskip("xarray")
+def test_snapshot_opens_in_xarray(tmp_path):
+    import xarray as xr  # in the test extra: this test must run, not skip
     grid, topo = geometry()
     with RunWriter(tmp_path, Config()) as w:
         w.set_geometry(grid, topo)
         path = w.write_snapshot(fields(), 3)
     ds = xr.open_dataset(path)
     assert ds["h"].dims == ("x", "y") and ds.attrs["time"] == 0.25
+    # the same numbers and units as the writer was given
+    assert np.array_equal(ds["h"].values, read_snapshot(path)["h"]) and ds["h"].attrs["units"] == "m"
     ds.close()
 
 
