@@ -19,6 +19,17 @@ def disc_fraction(X, Y, radius, dx, sub=8):
     return frac / sub**2
 
 
+def assert_traction_makes_displacement(op, traction, displacement, rel=1e-9):
+    """The displacement a contact solver returns is the one its traction produces,
+    ``w = op.displacement(q)`` recomputed here, up to the rigid level (the mean of w is a
+    rigid-body offset on periodic operators). The solver fixes mean(q) by rescaling, so
+    asserting that mean would restate it; this equilibrium check can fail."""
+    w = op.displacement(traction)
+    scale = np.ptp(displacement)
+    assert scale > 0
+    assert np.abs((w - w.mean()) - (displacement - displacement.mean())).max() <= rel * scale
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(20201)

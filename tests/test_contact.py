@@ -10,7 +10,7 @@ import pytest
 import elastic
 from elastic import reference as ref
 from elastic.contact import solve_contact
-from conftest import centred_grid
+from conftest import assert_traction_makes_displacement, centred_grid
 
 E, NU = 1.365e6, 0.499
 LAM, AMP = 1e-4, 1e-6
@@ -40,7 +40,7 @@ def test_hard_wall_westergaard_half_width_and_pressure(a_over_lam):
     exact = ref.westergaard_pressure(xs, a, LAM, AMP, op.contact_modulus)
     # pointwise pressure: the square-root edge limits this to ~dx^(1/2); 1% measured 0.4%
     assert np.abs(q - exact).max() < 0.01 * exact.max()
-    assert q.mean() == pytest.approx(p_mean, rel=1e-12)
+    assert_traction_makes_displacement(op, res.traction, res.displacement)
 
 
 def test_hard_wall_kkt_conditions():
@@ -67,7 +67,7 @@ def test_penalty_law_holds_and_converges_to_hard_wall():
         scale = np.ptp(pen.displacement)
         assert np.abs((q[inside] / c_f) ** (2 / 3) + g[inside]).max() <= 1e-9 * scale
         assert (g[~inside] >= -1e-9 * scale).all()
-        assert q.mean() == pytest.approx(p_mean, rel=1e-12)
+        assert_traction_makes_displacement(op, q, pen.displacement)
         errors.append(np.abs(q - hard.traction).max() / hard.traction.max())
         offsets.append(pen.offset - hard.offset)
     # overlap (q/C)^(2/3): the offset difference falls ~100^(2/3) = 21x per step

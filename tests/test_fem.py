@@ -95,9 +95,13 @@ def test_fem_check_reports_both_solvers():
         assert set(out[side]) == {"delta", "protrusion_alpha", "protrusion_beta"}
     assert out["dofs"] > 1000 and out["wall_time"] > 0
     assert out["spectral_solver"] == "elastic.solve_unitcell"
-    for key, err in out["rel_error"].items():
-        assert err == pytest.approx(out["fem"][key] / out["spectral"][key] - 1)
-        assert abs(err) < 0.03
+    # both sides against the independent spectral punch (its own CG on the disc, not
+    # elastic.contact): the report is about the right problem, and the FEM is within 3%
+    ref_ = fem.spectral_flat_punch_cell(thickness=H, cells=256)
+    for key in ("delta", "protrusion_alpha", "protrusion_beta"):
+        assert out["spectral"][key] == pytest.approx(ref_[key], rel=1e-3)
+        assert out["fem"][key] == pytest.approx(ref_[key], rel=0.03)
+        assert out["rel_error"][key] == pytest.approx(out["fem"][key] / ref_[key] - 1, abs=1e-3)
 
 
 @pytest.mark.slow

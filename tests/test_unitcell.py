@@ -12,6 +12,7 @@ import scipy.optimize
 import elastic
 from elastic import unitcell
 from elastic.cli import main
+from conftest import assert_traction_makes_displacement
 
 D17 = 17e-6
 RP = 3.5e-6
@@ -22,8 +23,10 @@ def test_case1_force_balance_punch_and_symmetry():
     r = elastic.solve_unitcell(period=D17, pressure=3e4, height=math.inf, cells=64)
     assert r.converged
     n = r.cells
-    assert r.traction.mean() == pytest.approx(3e4, rel=1e-12)
-    assert r.force_per_pillar == pytest.approx(3e4 * D17**2, rel=1e-15)
+    # equilibrium of the returned fields (mean(q) = p_av and F_p = p_av d_p^2 hold by the
+    # solver's construction and are not asserted)
+    op = elastic.PeriodicHalfSpace((n, n), (D17, D17), 1.365e6, 0.499)
+    assert_traction_makes_displacement(op, r.traction, r.displacement)
     top = np.isinf(r.topography)
     assert (r.traction[~top] == 0).all() and (r.traction[top] > 0).all()
     # flat punch: w = delta on the whole top
@@ -63,7 +66,11 @@ def test_case1_protrusion_scales_as_gap_width_squared_for_sparse_arrays():
 def test_hard_wall_keeps_protrusion_below_pillar_height_and_balances_force():
     r = elastic.solve_unitcell(period=D17, pressure=1e5, contact="hard", cells=64)
     assert r.converged
-    assert r.traction.mean() == pytest.approx(1e5, rel=1e-12)
+    op = elastic.PeriodicHalfSpace((r.cells, r.cells), (D17, D17), 1.365e6, 0.499)
+    assert_traction_makes_displacement(op, r.traction, r.displacement)
+    # complementarity, from the fields: no penetration, no traction where the gap is open
+    scale = np.ptp(r.displacement)
+    assert r.gap.min() >= -1e-6 * scale and np.abs(r.gap[r.traction > 0]).max() <= 1e-6 * scale
     assert (r.traction >= 0).all()
     assert r.protrusion_beta <= 1e-6 * (1 + 1e-6) and r.protrusion_alpha <= 1e-6 * (1 + 1e-6)
     assert r.contact_at_beta and r.contact_at_alpha
@@ -173,7 +180,17 @@ def test_cli_unitcell_json(capsys):
     for key in unitcell.SUMMARY_KEYS:
         assert key in out
     assert out["converged"] is True and out["contact_at_alpha"] is True
-    assert out["force_per_pillar"] == pytest.approx(1e5 * D17**2)
+    # a thin layer: the library's answer for the same arguments
+    lib = elastic.solve_unitcell(period=D17, pressure=1e5, cells=64).summary()
+    assert {k: out[k] for k in ("delta", "protrusion_alpha", "s_cl_diagonal")} == \
+        {k: lib[k] for k in ("delta", "protrusion_alpha", "s_cl_diagonal")}
+
+
+def test_cli_unitcell_exits_1_when_not_converged(capsys):
+    # p_av = 1e-30 Pa: the relative KKT residual stalls above rtol (measured 1.6e-5 after 2000)
+    assert main(["unitcell", "--period", "17e-6", "--pressure", "1e-30", "--json"]) == 1
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["converged"] is False and "NOT converged" in captured.err
 
 
 def test_cli_critical_forces_and_bad_input(capsys):
