@@ -30,6 +30,20 @@ def assert_traction_makes_displacement(op, traction, displacement, rel=1e-9):
     assert np.abs((w - w.mean()) - (displacement - displacement.mean())).max() <= rel * scale
 
 
+def assert_film_equilibrium(model, state, rel=1e-8):
+    """Equilibrium of a soft-sphere film state, from its fields: the traction q carried by the
+    elastomer, put through the forward elastic map (the FFT convolution, not the traction
+    solve that made it), gives back the state's displacement w (m), and q carries the load F
+    (N). The model makes integral q dA = F exactly by choosing the apex, so the load alone
+    would restate the code; w(q) fails if the traction solve, the unit-load split of the apex
+    or the fold onto the quarter is wrong."""
+    g = model.grid
+    w = model.operator.displacement(g.unfold(state.q))
+    expected = g.unfold(state.w)
+    assert np.abs(w - expected).max() <= rel * np.ptp(expected)
+    assert g.integral(state.q) == pytest.approx(model.force, rel=1e-9)
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(20201)

@@ -21,6 +21,7 @@ from filmflow.coupling import ResolutionWarning, build_model
 from filmflow.diagnostics import dry_mask, dry_threshold
 from filmflow.driver import run
 from filmflow.paper import small_flat_case
+from conftest import assert_film_equilibrium
 
 FLAT = small_flat_case()
 DEFECT_RADIUS, DEFECT_EDGE = FLAT.defect.radius, FLAT.defect.edge_width
@@ -91,8 +92,12 @@ def test_dry_area_never_decreases_under_constant_load(flat):
     a_spot = np.array([r["A_spot"] for r in rows])
     assert a_dry[-1] > 0 and a_spot[-1] > math.pi * DEFECT_RADIUS**2
     assert (np.diff(a_dry) >= 0).all() and (np.diff(a_spot) >= 0).all()
-    # the load balance holds through nucleation and growth
-    assert np.allclose([r["load"] for r in rows], FLAT.load.force, rtol=1e-6)
+
+def test_elastomer_stays_in_equilibrium_through_nucleation_and_growth(flat):
+    model, rows, states = flat
+    k = next(i for i, r in enumerate(rows) if r["A_dry"] > 0)
+    for state in (states[k - 1], states[k], states[-1]):
+        assert_film_equilibrium(model, state)
 
 
 def test_full_plane_keeps_the_mirror_symmetry_of_a_symmetric_case():

@@ -9,6 +9,7 @@ from filmflow import reference as fref
 from filmflow.coupling import CoupledFilm
 from filmflow.diagnostics import center_value
 from filmflow.grid import FilmGrid
+from conftest import assert_film_equilibrium
 
 ETA, R, F, H0 = 0.2646, 1e-3, 1e-3, 1e-6
 
@@ -85,7 +86,7 @@ def hertz_step():
 def test_soft_step_converges_and_balances_the_load(hertz_step):
     model, state, result, _ = hertz_step
     assert result.converged, result.message
-    assert model.grid.integral(result.state.q) == pytest.approx(model.force, rel=1e-6)
+    assert_film_equilibrium(model, result.state)
     assert result.state.time == pytest.approx(1e-4)
     # the film thins under the load
     assert center_value(model.grid, result.state.h) < center_value(model.grid, state.h)
