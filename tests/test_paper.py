@@ -7,7 +7,6 @@ import math
 import pytest
 
 from filmflow import paper
-from filmflow.config import Config
 
 
 @pytest.mark.parametrize("quick", [True, False])
@@ -46,13 +45,61 @@ def test_case_names():
     assert set(paper.FIGURE_PERIODS) == {5, 7, 8}
 
 
+def resolved_case(period, contact_radius=60e-6, contact_angle=20.0, dx=5e-6 / 3):
+    """A paper case (material, array, p0 = 145 kPa, h* = 50 nm, the defect) that the grid
+    resolves: the quick settings' dx = 1.67 um and s_p = 6.7 um (4 cells across the pillar
+    edge) with theta = 20 deg (W = 1.33 mJ/m^2), so that the contact-line zone E* h*^2 / W =
+    3.4 um spans 2.0 cells (theta = 30 deg gives 0.9); and a = 60 um, so that the spot crosses
+    two unit cells of d_p = 25 um inside the contact. (A thicker precursor resolves the zone
+    too, but h* = 100 nm puts the spinodal, 150 nm, above the film at the dimple's rim: a dry
+    ring forms there and swallows the spot, measured on the flat substrate.)"""
+    base = paper.case_config(period, quick=True)
+    radius = contact_radius / paper.CONTACT_OVER_RADIUS
+    force = 4 * base.elastomer.contact_modulus * contact_radius**3 / (3 * radius)
+    half_width, substrate = 1.6 * contact_radius, {}
+    if math.isfinite(period):
+        rows = max(2, 2 * math.ceil(half_width / period - 1e-9))
+        half_width = max(half_width, rows * period / 2)
+        substrate = {"rows": rows}
+    return base.updated({"elastomer": {"radius": radius}, "load": {"force": force}, "substrate": substrate,
+                         "domain": {"half_width": half_width, "cells": 2 * math.ceil(half_width / dx)},
+                         "wetting": {"contact_angle": contact_angle}})
+
+
+# r_cl_axis / h_p at which the shape is measured: from one period (25 um) to past two, inside
+# the contact (a = 60 um)
+DIAMOND_LEVELS = (25, 30, 35, 40, 45, 50)
+
+
+def _shape(period):
+    from filmflow.coupling import build_model
+    from filmflow.diagnostics import anisotropy
+    from filmflow.driver import run
+
+    cfg = resolved_case(period)
+    assert cfg.warnings() == [], cfg.warnings()  # resolved: no contact-line-zone warning
+    summary = run(build_model(cfg))
+    assert summary.status == "completed", summary.message
+    h_p = cfg.substrate.pillar_height
+    # each level is crossed by the growing spot, not jumped over by a merging dry ring (the
+    # anisotropy would then be an interpolation across the jump): rows bracketing a level
+    # differ by less than a fifth of the 25 um period along the axis
+    axis = [r["r_cl_axis"] for r in summary.rows]
+    for level in DIAMOND_LEVELS:
+        k = next(i for i, r in enumerate(axis) if r >= level * h_p)
+        assert axis[k] - axis[k - 1] < 5e-6, (level, axis[k - 1], axis[k])
+    return anisotropy(summary.rows, h_p, levels=DIAMOND_LEVELS)
+
+
 @pytest.mark.slow
-def test_dry_spot_on_a_sparse_array_is_diamond_shaped(tmp_path):
-    """d_p = 50 um (quick settings): once the spot has left its unit cell the contact line runs
-    ahead along the axes (through the gaps between pillars) and stays behind on the diagonal,
-    where it is pinned at the pillar: r_cl_axis / r_cl_diagonal well above 1."""
-    summary = paper.run_case(paper.case_config(50e-6), tmp_path / "dp050")
-    assert summary["status"] == "completed" and summary["t_nuc"] is not None
-    assert summary["anisotropy"]["40"] > 1.2
-    cfg = Config.from_toml(tmp_path / "dp050" / "config.toml")
-    assert cfg == paper.case_config(50e-6)
+def test_dry_spot_is_a_diamond_on_a_sparse_array_and_round_on_a_flat_substrate():
+    """Paper Fig. 5 (d_p / h_p >= 25: diamond), on a resolved grid: at d_p = 25 um the contact
+    line runs ahead along the axes (through the gaps between pillar rows) and stays behind on
+    the diagonal, where the pillars pin it, at every size from one to two periods; the same
+    contact on a flat substrate stays round. 1 is round, sqrt(2) a diamond with its corners on
+    the axes."""
+    sparse, flat = _shape(25e-6), _shape(math.inf)
+    assert all(sparse[str(level)] is not None for level in DIAMOND_LEVELS), sparse
+    assert min(sparse.values()) > 1.1, sparse
+    assert all(flat[str(level)] is not None for level in DIAMOND_LEVELS), flat
+    assert max(abs(v - 1) for v in flat.values()) < 0.05, flat
