@@ -50,7 +50,7 @@ def resolved_case(period, contact_radius=60e-6, contact_angle=20.0, dx=5e-6 / 3)
     resolves: the quick settings' dx = 1.67 um and s_p = 6.7 um (4 cells across the pillar
     edge) with theta = 20 deg (W = 1.33 mJ/m^2), so that the contact-line zone E* h*^2 / W =
     3.4 um spans 2.0 cells (theta = 30 deg gives 0.9); and a = 60 um, so that the spot crosses
-    two unit cells of d_p = 25 um inside the contact. (A thicker precursor resolves the zone
+    the first unit cell of d_p = 25 um well inside the contact. (A thicker precursor resolves the zone
     too, but h* = 100 nm puts the spinodal, 150 nm, above the film at the dimple's rim: a dry
     ring forms there and swallows the spot, measured on the flat substrate.)"""
     base = paper.case_config(period, quick=True)
@@ -66,9 +66,11 @@ def resolved_case(period, contact_radius=60e-6, contact_angle=20.0, dx=5e-6 / 3)
                          "wetting": {"contact_angle": contact_angle}})
 
 
-# r_cl_axis / h_p at which the shape is measured: from one period (25 um) to past two, inside
-# the contact (a = 60 um)
-DIAMOND_LEVELS = (25, 30, 35, 40, 45, 50)
+# r_cl_axis / h_p at which the shape is measured: past the foot of the first diagonal pillar
+# (its centre is 17.7 um from the origin, its smoothed edge starts at ~11 um) up to one period,
+# before the rim of the dimple dries (measured on the flat substrate: a ring at r ~ a joins
+# the spot when it reaches ~26 um, t = 2.9 s, and the spot jumps to 61 um)
+DIAMOND_LEVELS = (15, 20, 25)
 
 
 def _shape(period):
@@ -82,12 +84,12 @@ def _shape(period):
     assert summary.status == "completed", summary.message
     h_p = cfg.substrate.pillar_height
     # each level is crossed by the growing spot, not jumped over by a merging dry ring (the
-    # anisotropy would then be an interpolation across the jump): rows bracketing a level
-    # differ by less than a fifth of the 25 um period along the axis
+    # anisotropy would then be an interpolation across the jump, ~35 um): the rows bracketing
+    # a level differ by less than 10 um along the axis (measured <= 5.8 um while it grows)
     axis = [r["r_cl_axis"] for r in summary.rows]
     for level in DIAMOND_LEVELS:
         k = next(i for i, r in enumerate(axis) if r >= level * h_p)
-        assert axis[k] - axis[k - 1] < 5e-6, (level, axis[k - 1], axis[k])
+        assert axis[k] - axis[k - 1] < 10e-6, (level, axis[k - 1], axis[k])
     return anisotropy(summary.rows, h_p, levels=DIAMOND_LEVELS)
 
 
@@ -95,9 +97,10 @@ def _shape(period):
 def test_dry_spot_is_a_diamond_on_a_sparse_array_and_round_on_a_flat_substrate():
     """Paper Fig. 5 (d_p / h_p >= 25: diamond), on a resolved grid: at d_p = 25 um the contact
     line runs ahead along the axes (through the gaps between pillar rows) and stays behind on
-    the diagonal, where the pillars pin it, at every size from one to two periods; the same
-    contact on a flat substrate stays round. 1 is round, sqrt(2) a diamond with its corners on
-    the axes."""
+    the diagonal, where the pillars pin it, at every size from 15 um to one period; the same
+    contact on a flat substrate stays round (measured: 0.9997, 1.0011, 0.9969 at 15, 20, 25 um;
+    1374 s on a machine at load 8). 1 is round, sqrt(2) a diamond with its corners on the axes.
+    Larger sizes need a larger contact (a >= 125 um: 4x the cells)."""
     sparse, flat = _shape(25e-6), _shape(math.inf)
     assert all(sparse[str(level)] is not None for level in DIAMOND_LEVELS), sparse
     assert min(sparse.values()) > 1.1, sparse
