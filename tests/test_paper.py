@@ -101,7 +101,11 @@ def test_dry_spot_is_a_diamond_on_a_sparse_array_and_round_on_a_flat_substrate()
     contact on a flat substrate stays round (measured: 0.9997, 1.0011, 0.9969 at 15, 20, 25 um;
     1374 s on a machine at load 8). 1 is round, sqrt(2) a diamond with its corners on the axes.
     Larger sizes need a larger contact (a >= 125 um: 4x the cells)."""
-    sparse, flat = _shape(25e-6), _shape(math.inf)
+    import concurrent.futures
+
+    # the two runs in parallel: half the wall time on the CI's 2 cores
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2) as pool:
+        sparse, flat = pool.map(_shape, [25e-6, math.inf])
     assert all(sparse[str(level)] is not None for level in DIAMOND_LEVELS), sparse
     assert min(sparse.values()) > 1.1, sparse
     assert all(flat[str(level)] is not None for level in DIAMOND_LEVELS), flat
