@@ -1,5 +1,5 @@
 """The paper's cases: their parameters, the reuse of finished runs, and (slow) the shape of the
-dry spot on a sparse array."""
+dry spot on a sparse array and on a flat substrate, on a resolved grid."""
 
 import json
 import math
@@ -49,10 +49,9 @@ def resolved_case(period, contact_radius=60e-6, contact_angle=20.0, dx=5e-6 / 3)
     """A paper case (material, array, p0 = 145 kPa, h* = 50 nm, the defect) that the grid
     resolves: the quick settings' dx = 1.67 um and s_p = 6.7 um (4 cells across the pillar
     edge) with theta = 20 deg (W = 1.33 mJ/m^2), so that the contact-line zone E* h*^2 / W =
-    3.4 um spans 2.0 cells (theta = 30 deg gives 0.9); and a = 60 um, so that the spot crosses
-    the first unit cell of d_p = 25 um well inside the contact. (A thicker precursor resolves the zone
-    too, but h* = 100 nm puts the spinodal, 150 nm, above the film at the dimple's rim: a dry
-    ring forms there and swallows the spot, measured on the flat substrate.)"""
+    3.4 um spans 2.0 cells (theta = 30 deg gives 0.9); a = 60 um. (A thicker precursor resolves
+    the zone too, but h* = 100 nm puts the spinodal, 150 nm, above the film at the dimple's
+    rim, which then dries early and swallows the spot: measured on the flat substrate.)"""
     base = paper.case_config(period, quick=True)
     radius = contact_radius / paper.CONTACT_OVER_RADIUS
     force = 4 * base.elastomer.contact_modulus * contact_radius**3 / (3 * radius)
@@ -66,11 +65,12 @@ def resolved_case(period, contact_radius=60e-6, contact_angle=20.0, dx=5e-6 / 3)
                          "wetting": {"contact_angle": contact_angle}})
 
 
-# r_cl_axis / h_p at which the shape is measured: past the foot of the first diagonal pillar
-# (its centre is 17.7 um from the origin, its smoothed edge starts at ~11 um) up to one period,
-# before the rim of the dimple dries (measured on the flat substrate: a ring at r ~ a joins
-# the spot when it reaches ~26 um, t = 2.9 s, and the spot jumps to 61 um)
-DIAMOND_LEVELS = (15, 20, 25)
+# r_cl_axis / h_p at which the shape is measured: the range where both runs grow without a
+# jump (chosen from the measured runs): the spot has outgrown the defect (5 um), and a dry
+# ring at the dimple's rim has not yet joined it (on the array the axis line, running through
+# the gap channel, connects to that ring at 12 um, t = 1.8 s, and jumps to 59 um; on the flat
+# substrate the join comes at 26 um)
+SPOT_LEVELS = (8, 10, 12)
 
 
 def _shape(period):
@@ -84,29 +84,33 @@ def _shape(period):
     assert summary.status == "completed", summary.message
     h_p = cfg.substrate.pillar_height
     # each level is crossed by the growing spot, not jumped over by a merging dry ring (the
-    # anisotropy would then be an interpolation across the jump, ~35 um): the rows bracketing
-    # a level differ by less than 10 um along the axis (measured <= 5.8 um while it grows)
+    # anisotropy would then be an interpolation across a jump of ~40 um): the rows bracketing
+    # a level differ by less than 5 um along the axis (measured <= 1.1 um)
     axis = [r["r_cl_axis"] for r in summary.rows]
-    for level in DIAMOND_LEVELS:
+    for level in SPOT_LEVELS:
         k = next(i for i, r in enumerate(axis) if r >= level * h_p)
-        assert axis[k] - axis[k - 1] < 10e-6, (level, axis[k - 1], axis[k])
-    return anisotropy(summary.rows, h_p, levels=DIAMOND_LEVELS)
+        assert axis[k] - axis[k - 1] < 5e-6, (level, axis[k - 1], axis[k])
+    return anisotropy(summary.rows, h_p, levels=SPOT_LEVELS)
 
 
 @pytest.mark.slow
-def test_dry_spot_is_a_diamond_on_a_sparse_array_and_round_on_a_flat_substrate():
-    """Paper Fig. 5 (d_p / h_p >= 25: diamond), on a resolved grid: at d_p = 25 um the contact
-    line runs ahead along the axes (through the gaps between pillar rows) and stays behind on
-    the diagonal, where the pillars pin it, at every size from 15 um to one period; the same
-    contact on a flat substrate stays round (measured: 0.9997, 1.0011, 0.9969 at 15, 20, 25 um;
-    1374 s on a machine at load 8). 1 is round, sqrt(2) a diamond with its corners on the axes.
-    Larger sizes need a larger contact (a >= 125 um: 4x the cells)."""
+def test_dry_spot_runs_ahead_along_the_axes_of_an_array_and_stays_round_on_a_flat_substrate():
+    """On a resolved grid, d_p = 25 um (paper: "essentially unhindered along the axes but
+    slowed down along the main diagonal"): inside the first unit cell the contact line runs
+    ahead along the axes, towards the gaps between the pillars, and lags on the diagonal,
+    towards the first pillar; the same contact on a flat substrate stays round.
+
+    Measured (2106 s and 1374 s of wall time at load 7-8 on 2 cores): r_cl_axis /
+    r_cl_diagonal = 1.22, 1.42, 1.63 at r_cl_axis = 8, 10, 12 um on the array (the diagonal
+    line moves from 6.5 to 7.4 um), 0.985, 0.990, 0.993 on the flat substrate. Not tested: the
+    diamond of the paper's Fig. 5 beyond the first unit cell, r_cl over several periods; the
+    dimple's rim dries first at a = 60 um, so it needs a >= 125 um (4x the cells)."""
     import concurrent.futures
 
     # the two runs in parallel: half the wall time on the CI's 2 cores
     with concurrent.futures.ProcessPoolExecutor(max_workers=2) as pool:
         sparse, flat = pool.map(_shape, [25e-6, math.inf])
-    assert all(sparse[str(level)] is not None for level in DIAMOND_LEVELS), sparse
+    assert all(sparse[str(level)] is not None for level in SPOT_LEVELS), sparse
     assert min(sparse.values()) > 1.1, sparse
-    assert all(flat[str(level)] is not None for level in DIAMOND_LEVELS), flat
+    assert all(flat[str(level)] is not None for level in SPOT_LEVELS), flat
     assert max(abs(v - 1) for v in flat.values()) < 0.05, flat
