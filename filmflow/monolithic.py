@@ -126,16 +126,26 @@ class MonolithicFilm:
 
     def _evaluate(self, h, apex, ctx):
         q, p, w, dpi = self._fields(h, apex)
-        r, net_div = self.equations.residual(h, p, q, ctx["h_old"], ctx["u_old"], ctx["dt"])
+        hc = h
+        if self.model.operator_name == "free":
+            # the film the traction actually makes, h = g0 + D + G q (one convolution): the
+            # residual of that consistent pair has no error of the traction solve in it (with
+            # h itself, the CG's error times the thick film's mobility was a residual noise
+            # floor of ~1e-6 that stopped Newton's line search)
+            w = self.equations.compliance(q)
+            hc = self.model.g0 + apex + w
+            pi, dpi = self.equations.disjoining_pressure(hc)
+            p = q - pi
+        r, net_div = self.equations.residual(hc, p, q, ctx["h_old"], ctx["u_old"], ctx["dt"])
         load = self._load_row(h, apex, q)
-        res = float(np.sqrt(np.mean((r * ctx["dt"] / h) ** 2)))
-        return {"h": h, "apex": apex, "q": q, "p": p, "w": w, "dpi": dpi, "r": r, "net_div": net_div, "load": load,
-                    "residual": res, "norm": float(np.hypot(res, load))}
+        res = float(np.sqrt(np.mean((r * ctx["dt"] / hc) ** 2)))
+        return {"h": h, "hc": hc, "apex": apex, "q": q, "p": p, "w": w, "dpi": dpi, "r": r, "net_div": net_div,
+                "load": load, "residual": res, "norm": float(np.hypot(res, load))}
 
     def _jvp(self, it, ctx, dh, dD):
         """Exact ``J (dh, dD)``: (cell rows in m/s, load row)."""
         m, g, e = self.model, self.model.grid, self.equations
-        h, p, dt = it["h"], it["p"], ctx["dt"]
+        h, p, dt = it["hc"], it["p"], ctx["dt"]
         if m.operator_name == "free":
             dq = self._traction(dh, self.jvp_rtol) - dD * self._k1
             dL = g.integral(dq) / m.force
@@ -246,7 +256,7 @@ class MonolithicFilm:
                 return fail("non-finite residual", it)
             if it["residual"] < self.tolerance and abs(it["load"]) < self.tolerance:
                 stats(True)
-                new = FilmState(state.time + dt, it["h"], it["p"], it["w"], it["q"], it["apex"])
+                new = FilmState(state.time + dt, it["hc"], it["p"], it["w"], it["q"], it["apex"])
                 outflow = -dt * g.integral(it["net_div"])
                 return StepResult(new, dt, True, k, it["residual"], outflow=outflow, history=history)
             if k == self.max_iterations:

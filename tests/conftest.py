@@ -37,8 +37,13 @@ def assert_film_equilibrium(model, state, rel=1e-8):
     (N). The model makes integral q dA = F exactly by choosing the apex, so the load alone
     would restate the code; w(q) fails if the traction solve, the unit-load split of the apex
     or the fold onto the quarter is wrong."""
+    import elastic
+
     g = model.grid
-    w = model.operator.displacement(g.unfold(state.q))
+    # the full square's zero-padded FFT operator, independent of the quarter's DCT one the
+    # model uses (and of its fold)
+    full = elastic.FreeHalfSpace(g.full_shape, g.full_lengths, model.young, model.poisson)
+    w = full.displacement(g.unfold(state.q))
     expected = g.unfold(state.w)
     assert np.abs(w - expected).max() <= rel * np.ptp(expected)
     assert g.integral(state.q) == pytest.approx(model.force, rel=1e-9)
