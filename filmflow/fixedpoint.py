@@ -76,7 +76,7 @@ class FixedPoint:
 
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-2,
                  traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
-                 distributive=True, backtrack_growth=10.0):
+                 distributive=True, backtrack_growth=10.0, thin_cells=4.0):
         self.equations = equations
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
@@ -86,6 +86,7 @@ class FixedPoint:
         self.max_norm_factor = float(max_norm_factor)
         self.diverge_factor = float(diverge_factor)
         self.backtrack_growth = float(backtrack_growth)
+        self.thin_cells = float(thin_cells)
         mesh = equations.grid.mesh
         self._volumes = np.asarray(mesh.cellVolumes)
         # film form: P dh = -R (the right-hand side -V R is set directly in the solve)
@@ -124,7 +125,10 @@ class FixedPoint:
             self.linear_q.assemble()
             # thin where the film's own rate dominates the elastic term at k0/2:
             # dt M E* k^3 / 2 < 1
-            k = np.pi / (4 * g.dx)
+            # at the wavelength max(4 dx, L/16): judged at the grid scale the thin set shrank
+            # under refinement, and at 256 and 512 cells steps of 0.1 s stalled that converged
+            # in 14 and 22 iterations with the transition at a fixed length (25 um of 400)
+            k = np.pi / max(self.thin_cells * g.dx, g.half_width / 16)
             self._thin = dt * h**3 / (12 * e.viscosity) * e.contact_modulus * k**3 / 2 < 1.0
             self._unit = None
 
