@@ -8,7 +8,7 @@ sqrt(A_spot) and r_cl_axis at common times (interpolated) with the wall time, st
 fixed-point iterations. ``full-step`` times the first steps of the full-settings d_p = 25 um
 case (the paper's a = 250 um; 410k cells on the quarter) to estimate what a full run costs.
 The wall time of ``filmflow paper --figure 7 --quick`` is measured with the command itself
-(it prints it) and goes into the README table.
+(it prints it) and goes into docs/benchmarks.md section 4.
 """
 
 import argparse

@@ -1,4 +1,4 @@
-"""The ``elastic`` console script: a thin layer over the library.
+"""The elastic console script: a thin layer over the library.
 
 Each subcommand is added by one function in ``COMMANDS`` (it returns its parser and sets
 ``func``, which maps the parsed arguments to a result dictionary); ``--json`` prints that

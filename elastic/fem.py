@@ -1,6 +1,6 @@
 """3D finite-element check of the unit-cell contact problem (scikit-fem).
 
-The body is the 1/8 unit cell of a square pillar array (MODEL.md section 6): the prism over the
+The body is the 1/8 unit cell of a square pillar array (docs/model.md section 6): the prism over the
 triangle ``0 <= y <= x <= d/2`` (beta = (0, 0), alpha = (d/2, 0), pillar centre (d/2, d/2)),
 ``-H <= z <= 0``, linear elastic (E, nu), bonded (u = 0) at ``z = -H``. Its three vertical faces
 ``y = 0``, ``x = d/2`` and ``y = x`` are mirror planes (zero normal displacement, zero shear

@@ -1,5 +1,5 @@
 """Steady contact mechanics of one periodic unit cell of a rigid pillar array pressed into
-the elastomer at an average pressure p_av (paper Figs 3, 9, 10; MODEL.md section 6). SI units.
+the elastomer at an average pressure p_av (paper Figs 3, 9, 10; docs/model.md section 6). SI units.
 
 Grid: ``n x n`` cells over one period d_p, samples ``x_i = i d_p / n``; pillars at
 (+-d_p/2, +-d_p/2), so beta (cell centre) is index (0, 0), alpha = (d_p/2, 0) is (n/2, 0) and

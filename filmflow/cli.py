@@ -1,4 +1,4 @@
-"""The ``filmflow`` console script: run a configuration, print configurations, run the demo.
+"""The filmflow console script: run a configuration, print configurations, run the demo.
 
     filmflow run CONFIG.toml --out DIR [--quiet] [--overwrite]
     filmflow config --print-defaults | --check CONFIG.toml

@@ -32,7 +32,7 @@ CELLS_PER_EDGE = 4
 DOMAIN_OVER_CONTACT = 1.5
 # The precursor (dry) film must be thin against the pillar height.
 PRECURSOR_OVER_PILLAR = 0.2
-# Cells wanted across the contact-line zone E* h*^2 / W where Pi acts (MODEL.md section 5).
+# Cells wanted across the contact-line zone E* h*^2 / W where Pi acts (docs/model.md section 5).
 CELLS_PER_PROCESS_ZONE = 2.0
 
 
@@ -122,7 +122,7 @@ class _Section:
 
 @dataclass(frozen=True)
 class ElastomerConfig(_Section):
-    """``[elastomer]``: the soft sphere (paper: E = 1.365 MPa, nu = 0.499)."""
+    """[elastomer]: the soft sphere (paper: E = 1.365 MPa, nu = 0.499)."""
 
     name = "elastomer"
     young: float = _param(1.365e6, "Pa", "Young's modulus E", low=0)
@@ -141,7 +141,7 @@ class ElastomerConfig(_Section):
 
 @dataclass(frozen=True)
 class LiquidConfig(_Section):
-    """``[liquid]``: the film (paper: eta = 0.2646 Pa s)."""
+    """[liquid]: the film (paper: eta = 0.2646 Pa s)."""
 
     name = "liquid"
     viscosity: float = _param(0.2646, "Pa s", "dynamic viscosity eta", low=0)
@@ -149,7 +149,7 @@ class LiquidConfig(_Section):
 
 @dataclass(frozen=True)
 class SubstrateConfig(_Section):
-    """``[substrate]``: square pillar array centred on the origin (paper eqs 3-4); ``period = inf``
+    """[substrate]: square pillar array centred on the origin (paper eqs 3-4); period = inf
     is a flat substrate (the other keys are then unused)."""
 
     name = "substrate"
@@ -195,7 +195,7 @@ class SubstrateConfig(_Section):
 
 @dataclass(frozen=True)
 class LoadConfig(_Section):
-    """``[load]``: constant normal force on the sphere (the experiment's dead load)."""
+    """[load]: constant normal force on the sphere (the experiment's dead load)."""
 
     name = "load"
     force: float = _param(1.5e-3, "N", "normal force F (1.5 mN: Hertz a = 70 um, p0 = 145 kPa at the defaults)",
@@ -204,8 +204,8 @@ class LoadConfig(_Section):
 
 @dataclass(frozen=True)
 class DomainConfig(_Section):
-    """``[domain]``: the square ``[-L, L]^2`` of the film, ``cells`` per side of the full square;
-    ``symmetry = "quarter"`` solves ``[0, L]^2`` (``cells/2`` per side) with mirror planes."""
+    """[domain]: the square [-L, L]^2 of the film, cells per side of the full square;
+    symmetry = "quarter" solves [0, L]^2 (cells/2 per side) with mirror planes."""
 
     name = "domain"
     half_width: float = _param(1.75e-4, "m", "half width L of the square domain [-L, L]^2", low=0)
@@ -221,7 +221,7 @@ class DomainConfig(_Section):
 
 @dataclass(frozen=True)
 class TimeConfig(_Section):
-    """``[time]``: the run from t = 0 to ``end`` with adaptive steps in [dt_min, dt_max]."""
+    """[time]: the run from t = 0 to end with adaptive steps in [dt_min, dt_max]."""
 
     name = "time"
     end: float = _param(10.0, "s", "end time of the run", low=0)
@@ -243,7 +243,7 @@ class TimeConfig(_Section):
 
 @dataclass(frozen=True)
 class OutputConfig(_Section):
-    """``[output]``: diagnostics.csv gets a row every accepted step; field snapshots less often."""
+    """[output]: diagnostics.csv gets a row every accepted step; field snapshots less often."""
 
     name = "output"
     every: int = _param(10, "", "write a field snapshot every N accepted steps (and at the end)",
@@ -252,7 +252,7 @@ class OutputConfig(_Section):
 
 @dataclass(frozen=True)
 class SolverConfig(_Section):
-    """``[solver]``: the fixed-point iteration of one implicit step and its linear solves."""
+    """[solver]: the fixed-point iteration of one implicit step and its linear solves."""
 
     name = "solver"
     tolerance: float = _param(1e-6, "", "relative RMS tolerance (residual and change of h) that stops the fixed-point iteration", low=0, high=1,
@@ -266,8 +266,8 @@ class SolverConfig(_Section):
 
 @dataclass(frozen=True)
 class WettingConfig(_Section):
-    """``[wetting]``: disjoining pressure ``Pi(h) = B [(h*/h)^n - (h*/h)^m]``,
-    ``B = (n-1)(m-1) W / ((n-m) h*)`` (:mod:`filmflow.wetting`); ``enabled = false`` is a fully
+    """[wetting]: disjoining pressure Pi(h) = B [(h*/h)^n - (h*/h)^m],
+    B = (n-1)(m-1) W / ((n-m) h*) (filmflow.wetting); enabled = false is a fully
     wetting liquid. Choose h* and the grid together: the zone where Pi acts at a contact line,
     E* h*^2 / W, needs about two cells (a warning says when it does not)."""
 
@@ -298,7 +298,7 @@ class WettingConfig(_Section):
 
 @dataclass(frozen=True)
 class DefectConfig(_Section):
-    """``[defect]``: a chemical defect, a disc (at the origin by default) with a larger contact
+    """[defect]: a chemical defect, a disc (at the origin by default) with a larger contact
     angle, hence a larger W, that seeds nucleation; its edge is smoothed like the pillars'."""
 
     name = "defect"

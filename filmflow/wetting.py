@@ -1,4 +1,4 @@
-"""Partial wetting: the disjoining pressure of MODEL.md section 3 (SI units).
+"""Partial wetting: the disjoining pressure of docs/model.md section 3 (SI units).
 
 ``Pi(h) = B [(h*/h)^n - (h*/h)^m]`` with ``n > m > 1`` and
 ``B = (n - 1)(m - 1) W / ((n - m) h*)``, so that ``integral_{h*}^inf Pi dh = -W``: the energy

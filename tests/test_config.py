@@ -11,7 +11,7 @@ from filmflow.config import Config, demo_config, load_config
 
 def test_defaults_keep_the_paper_contact_pressure():
     cfg = Config()
-    # F = 1.5 mN on R = 0.56 mm: a ~ 70 um and p0 ~ 145 kPa (MODEL.md section 5)
+    # F = 1.5 mN on R = 0.56 mm: a ~ 70 um and p0 ~ 145 kPa (docs/model.md section 5)
     assert cfg.hertz_contact_radius == pytest.approx(70e-6, rel=0.01)
     assert cfg.hertz_peak_pressure == pytest.approx(145e3, rel=0.01)
     assert cfg.elastomer.contact_modulus == pytest.approx(1.818e6, rel=1e-3)
@@ -120,6 +120,6 @@ def test_sections_are_frozen():
 
 def test_spreading_energy_default_from_contact_angle():
     w = Config().wetting
-    # gamma_L (1 - cos 30 deg) = 2.95 mJ/m^2 (MODEL.md section 3)
+    # gamma_L (1 - cos 30 deg) = 2.95 mJ/m^2 (docs/model.md section 3)
     assert w.spreading_energy == pytest.approx(2.95e-3, rel=2e-3)
     assert Config.from_dict({"wetting": {"adhesion_energy": 1e-2}}).wetting.spreading_energy == 1e-2

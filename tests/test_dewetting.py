@@ -1,5 +1,5 @@
 """Dewetting under the soft sphere: nucleation at the chemical defect, the shape of the dry spot
-and its growth (MODEL.md sections 3, 7), on :func:`filmflow.paper.small_flat_case` (the demo's
+and its growth (docs/model.md sections 3, 7), on :func:`filmflow.paper.small_flat_case` (the demo's
 contact, a = 35 um at p0 = 145 kPa, h* = 50 nm, a 6 um defect of theta_d = 90 deg)."""
 
 import math
@@ -95,7 +95,7 @@ def test_full_plane_keeps_the_mirror_symmetry_of_a_symmetric_case():
 def test_dry_spot_growth_converges_under_grid_refinement(flat):
     """64 -> 128 cells (dx = 1.9 -> 0.94 um): sqrt(A_spot)(t) agrees within 5% once the spot
     has outgrown the defect (t >= 0.3 s; before, the coarse grid merges the first dry ring
-    at the defect edge into a disc earlier). Measured: 1-4% (README)."""
+    at the defect edge into a disc earlier). Measured: 1-4% (docs/validation.md section 6)."""
     _, coarse_rows, _ = flat
     _, fine_rows, _ = simulate({"domain": {"cells": 128}})
     times = np.array([0.3, 0.4, 0.5, 0.6])

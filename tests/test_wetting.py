@@ -34,7 +34,7 @@ def test_zero_at_precursor_and_extremum_at_spinodal():
 
 
 def test_spreading_energy_of_the_paper_liquid():
-    # gamma_L = 22 mN/m, theta = 30 deg (MODEL.md section 3)
+    # gamma_L = 22 mN/m, theta = 30 deg (docs/model.md section 3)
     assert spreading_energy(30.0, 0.022) == pytest.approx(2.947e-3, rel=1e-3)
 
 
