@@ -36,13 +36,12 @@ def _demo(args):
         "max_rel_error": float(np.abs(w - exact).max() / exact.max()),
     }
     if args.out:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure  # no pyplot, no backend switch
 
         out = pathlib.Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        fig, ax = plt.subplots(figsize=(5, 3.5))
+        fig = Figure(figsize=(5, 3.5))
+        ax = fig.add_subplot()
         i = n // 2
         ax.plot(x * 1e6, 0.5 * (w[:, i - 1] + w[:, i]) * 1e6, "o", ms=3, label="FreeHalfSpace (FFT)")
         ax.plot(x * 1e6, exact[:, i] * 1e6, "-", label="Hertz (analytic)")
@@ -52,7 +51,6 @@ def _demo(args):
         ax.legend()
         fig.tight_layout()
         fig.savefig(out / "hertz_displacement.png", dpi=120)
-        plt.close(fig)
         result["figure"] = str(out / "hertz_displacement.png")
     return result
 
@@ -151,9 +149,7 @@ def _add_fem_check(sub):
 
 def _figures(args):
     """Paper Figs 9 and 10 as PNGs in ``args.out``."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot, no backend switch
 
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -167,7 +163,8 @@ def _figures(args):
     result = {}
 
     f9 = unitcell.fig9_data(periods9, pressure=pressure, cells=args.cells)
-    fig, ax = plt.subplots(figsize=(5, 4))
+    fig = Figure(figsize=(5, 4))
+    ax = fig.add_subplot()
     gw = f9["gap_width"] * um
     ax.loglog(gw, f9["delta"] * um, "o-", label=r"$\delta$")
     ax.loglog(gw, f9["protrusion_alpha"] * um, "s-", label=r"$\delta + \Delta z$ at $\alpha$")
@@ -183,12 +180,12 @@ def _figures(args):
     ax.legend()
     fig.tight_layout()
     fig.savefig(out / "fig9_protrusion.png", dpi=120)
-    plt.close(fig)
     result["fig9"] = str(out / "fig9_protrusion.png")
 
     f10 = unitcell.fig10_data(periods10, force_factors=factors, cells=args.cells)
     d = f10["map_period"]
-    fig, axes = plt.subplots(1, len(f10["maps"]), figsize=(3 * len(f10["maps"]), 3.2))
+    fig = Figure(figsize=(3 * len(f10["maps"]), 3.2))
+    axes = fig.subplots(1, len(f10["maps"]))
     for ax, m in zip(axes, f10["maps"]):
         n = m["base_contact"].shape[0]
         # roll so that beta (index 0) is the centre of the picture, pillars in the corners
@@ -204,8 +201,8 @@ def _figures(args):
                  f"F1 = {f10['map_F1'] * um:.1f} uN, F2 = {f10['map_F2'] * um:.1f} uN", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "fig10a_contact_maps.png", dpi=120)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(5.5, 4))
+    fig = Figure(figsize=(5.5, 4))
+    ax = fig.add_subplot()
     for i, c in enumerate(f10["curves"]):
         col = f"C{i}"
         ax.plot(c["force"] * um, c["s_cl_diagonal"] * um, "-", color=col, label=f"d_p = {c['period'] * um:g} um")
@@ -220,7 +217,6 @@ def _figures(args):
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "fig10b_s_cl.png", dpi=120)
-    plt.close(fig)
     result["fig10a"] = str(out / "fig10a_contact_maps.png")
     result["fig10b"] = str(out / "fig10b_s_cl.png")
     result["critical_forces"] = {f"{c['period'] * um:g} um": {"F1": c["F1"], "F2": c["F2"]} for c in f10["curves"]}
@@ -245,7 +241,14 @@ def _print_human(result):
 
 
 def main(argv=None):
+    from importlib import metadata
+
+    try:
+        version = metadata.version("filmflow")  # elastic ships in the filmflow distribution
+    except metadata.PackageNotFoundError:
+        version = "0+unknown"
     parser = argparse.ArgumentParser(prog="elastic", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"elastic {version}")
     sub = parser.add_subparsers(dest="command", required=True)
     for add in COMMANDS:
         add(sub).add_argument("--json", action="store_true", help="print the result as JSON on stdout")

@@ -1,10 +1,12 @@
 """The ``filmflow`` console script: run a configuration, print configurations, run the demo.
 
-    filmflow run CONFIG.toml --out DIR [--quiet] [--overwrite]
+    filmflow run CONFIG.toml --out DIR [--quiet] [--overwrite | --resume]
     filmflow config --print-defaults | --check CONFIG.toml
-    filmflow demo --out DIR [--quiet] [--overwrite] | --print-config
-    filmflow figures DIR
-    filmflow paper --figure 5|7|8 --out DIR [--quick] [--jobs N]
+    filmflow demo [--case squeeze|dewetting] --out DIR [--quiet] [--overwrite] | --print-config
+    filmflow plot DIR [--time T]            (figures also works)
+    filmflow movie DIR [--out FILE.mp4|FILE.gif] [--fps N]
+    filmflow sweep SWEEP.toml --out DIR [--scheduler ADDRESS] [--workers N]
+    filmflow paper --figure 5|7|8 --out DIR [--quick] [--jobs N] [--scheduler ADDRESS]
     filmflow compare CONFIG.toml --out DIR [--json] [--tolerances 1e-4,1e-6,1e-8]
 
 Bad input (configuration, output directory) is reported on stderr with exit code 2 before
@@ -15,9 +17,8 @@ import argparse
 import pathlib
 import signal
 import sys
-from types import SimpleNamespace
 
-from .config import Config, demo_config, load_config
+from .config import Config, load_config
 
 
 def _log(args, *text):
@@ -48,7 +49,28 @@ def _execute(args, config):
 
 def _run(args):
     config = load_config(args.config)
+    if args.resume:
+        return _resume(args, config)
     return _execute(args, config)[0]
+
+
+def _resume(args, config):
+    """Continue the killed run in ``args.out`` from its checkpoint (refused unless it is a
+    checkpoint of ``config`` written by this version)."""
+    if args.overwrite:
+        raise ValueError("--resume continues the run in --out; it cannot be combined with --overwrite")
+    from .api import run
+    from .driver import RunError
+
+    try:
+        result = run(config, args.out, progress=not args.quiet, resume=True)
+    except RunError as err:
+        print(f"filmflow {args.command}: run failed: {err}\n  files kept in {args.out}", file=sys.stderr)
+        return 1
+    s = result.summary
+    _log(args, f"{s['message']} (resumed after step {s['resumed_after']}); {s['iterations']} fixed-point "
+               f"iterations; output in {args.out}")
+    return 0
 
 
 def _config(args):
@@ -62,7 +84,9 @@ def _config(args):
 
 
 def _demo(args):
-    config = demo_config()
+    from .demos import DEMOS
+
+    config = DEMOS[args.case]()
     if args.print_config:
         sys.stdout.write(config.to_toml(header="filmflow demo configuration (filmflow run accepts it)"))
         return 0
@@ -72,7 +96,49 @@ def _demo(args):
     if summary.steps:
         for path in write_figures(args.out):
             _log(args, f"wrote {path}")
+        _log(args, f"a movie of it: filmflow movie {args.out}")
     return code
+
+
+def _plot(args):
+    from .plots import plot_run
+
+    for path in plot_run(args.dir, time=args.time):
+        print(f"wrote {path}")
+    return 0
+
+
+def _movie(args):
+    if args.fps <= 0:
+        raise ValueError(f"--fps must be > 0, got {args.fps}")
+    if args.out and pathlib.Path(args.out).suffix not in (".mp4", ".gif"):
+        raise ValueError(f"--out must end in .mp4 or .gif, got {args.out!r}")
+    from .plots import movie
+
+    print(f"wrote {movie(args.dir, args.out, fps=args.fps)}")
+    return 0
+
+
+def _sweep(args):
+    from .sweep import load_sweep, run_sweep
+
+    sweep = load_sweep(args.sweep)
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    out = pathlib.Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"output directory {str(out)!r} exists and is not a directory")
+    where = args.scheduler or f"a local cluster of {args.workers or 2} worker processes"
+    _log(args, f"{len(sweep.cases)} cases ({sweep.mode} of {', '.join(sweep.keys)}) in {out}, on {where}")
+    rows, _ = run_sweep(sweep, out, scheduler=args.scheduler, workers=args.workers,
+                        log=lambda line: _log(args, line))
+    failed = [r["case"] for r in rows if r["status"] != "completed"]
+    _log(args, f"table: {out / 'summary.csv'} and {out / 'summary.nc'}")
+    if failed:
+        print(f"filmflow sweep: {len(failed)} of {len(rows)} cases failed: {', '.join(failed)} "
+              f"(see {out / 'summary.csv'})", file=sys.stderr)
+        return 1
+    return 0
 
 
 def _figures(args):
@@ -106,85 +172,11 @@ def _compare(args):
     return 1 if failed else 0
 
 
-def write_figures(out_dir, count=4):
-    """Figures of a run directory (PNG, matplotlib Agg), from its files: ``profiles.png`` (h and
-    p along y = 0 at ``count`` times spread in log time), ``h_center.png`` (h at the origin
-    against time, log axes), ``h_map.png`` (h at the last snapshot). Returns the paths."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
+def write_figures(out_dir):
+    """The figures of a run directory (:func:`filmflow.plots.plot_run`); returns the paths."""
+    from .plots import plot_run
 
-    from .diagnostics import axis_profile
-    from .io import list_snapshots, read_diagnostics, read_snapshot
-
-    out = pathlib.Path(out_dir)
-    paths = list_snapshots(out)
-    if not paths:
-        raise ValueError(f"no snapshots in {str(out)!r}")
-    snaps = [read_snapshot(p) for p in paths]
-    times = np.array([s["time"] for s in snaps])
-    # the start, the end, and snapshots evenly spaced in log time between them
-    positive = times[times > 0]
-    pick = {0, len(snaps) - 1}
-    if positive.size > 1:
-        for target in np.geomspace(positive[0], positive[-1], max(count - 1, 1)):
-            pick.add(int(np.argmin(np.abs(np.log(np.maximum(times, positive[0] * 1e-3)) - np.log(target)))))
-    written = []
-
-    fig, (ax_h, ax_p) = plt.subplots(2, 1, figsize=(6, 6), sharex=True)
-    for i in sorted(pick):
-        s = snaps[i]
-        geometry = SimpleNamespace(x=s["x"], y=s["y"])
-        r, h = axis_profile(geometry, s["h"])
-        _, p = axis_profile(geometry, s["p"])
-        label = f"t = {s['time']:.3g} s"
-        ax_h.plot(r * 1e6, h * 1e6, label=label)
-        ax_p.plot(r * 1e6, p * 1e-3, label=label)
-    _, z = axis_profile(geometry, snaps[-1]["topography"])
-    if np.any(z > 0):  # pillars as grey bands (h is measured from the base plane or a pillar top)
-        ax_h.fill_between(r * 1e6, 0, 1, where=z > 0.01 * z.max(), color="0.85", label="pillars",
-                          transform=ax_h.get_xaxis_transform())
-    ax_h.set_ylabel("h (um)")
-    ax_h.set_yscale("log")
-    ax_p.set_ylabel("p_f (kPa)")
-    ax_p.set_xlabel("x (um), along y = 0")
-    ax_h.legend(fontsize=7)
-    fig.tight_layout()
-    written.append(out / "profiles.png")
-    fig.savefig(written[-1], dpi=120)
-    plt.close(fig)
-
-    d = read_diagnostics(out)
-    keep = d["time"] > 0
-    fig, ax = plt.subplots(figsize=(5, 3.5))
-    ax.loglog(d["time"][keep], d["h_center"][keep] * 1e6, "-")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("h at the origin (um)")
-    fig.tight_layout()
-    written.append(out / "h_center.png")
-    fig.savefig(written[-1], dpi=120)
-    plt.close(fig)
-
-    s = snaps[-1]
-    x, y, h = s["x"], s["y"], s["h"]
-    if x[0] > 0:  # quarter domain: mirror onto the full square for the picture
-        x, y = np.concatenate([-x[::-1], x]), np.concatenate([-y[::-1], y])
-        h = np.concatenate([h[::-1], h], axis=0)
-        h = np.concatenate([h[:, ::-1], h], axis=1)
-    fig, ax = plt.subplots(figsize=(5, 4.2))
-    mesh = ax.pcolormesh(x * 1e6, y * 1e6, h.T * 1e6, shading="auto", cmap="viridis",
-                         norm=matplotlib.colors.LogNorm())
-    fig.colorbar(mesh, ax=ax, label="h (um)")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (um)")
-    ax.set_ylabel("y (um)")
-    ax.set_title(f"film thickness at t = {s['time']:.3g} s")
-    fig.tight_layout()
-    written.append(out / "h_map.png")
-    fig.savefig(written[-1], dpi=120)
-    plt.close(fig)
-    return written
+    return plot_run(out_dir)
 
 
 def _paper(args):
@@ -203,7 +195,8 @@ def _paper(args):
     _log(args, f"figure {args.figure}: {len(periods)} cases ({'quick' if args.quick else 'full'} settings) "
                f"in {out}, {args.jobs} process(es)")
     start = time.perf_counter()
-    results = run_cases(periods, out, quick=args.quick, jobs=args.jobs, log=lambda line: _log(args, line))
+    results = run_cases(periods, out, quick=args.quick, workers=args.jobs, scheduler=args.scheduler,
+                        log=lambda line: _log(args, line))
     good = [name for name, r in results.items() if r.get("status") == "completed"]
     options = {"levels": FIGURE5_LEVELS["quick" if args.quick else "full"]} if args.figure == 5 else {}
     for path in FIGURES[args.figure](out, good, **options):
@@ -217,12 +210,16 @@ def _paper(args):
 
 
 def _parser():
+    from . import __version__
+
     parser = argparse.ArgumentParser(prog="filmflow", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"filmflow {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("run", help="run a configuration file")
     p.add_argument("config", help="TOML configuration (see: filmflow config --print-defaults)")
     p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--resume", action="store_true", help="continue the killed run in --out from its checkpoint")
     p.set_defaults(func=_run)
     runs = [p]
 
@@ -232,7 +229,10 @@ def _parser():
     g.add_argument("--check", metavar="CONFIG.toml", help="validate a configuration file")
     p.set_defaults(func=_config)
 
-    p = sub.add_parser("demo", help="squeeze-out onto a pillar array from a Hertz start, with figures")
+    p = sub.add_parser("demo", help="a built-in case with figures: squeeze-out (default) or dewetting")
+    p.add_argument("--case", choices=("squeeze", "dewetting"), default="squeeze",
+                   help="squeeze: squeeze-out onto a pillar array (a minute); dewetting: a dry spot growing "
+                        "on a pillar array (under 2 minutes)")
     p.add_argument("--out", help="output directory")
     p.add_argument("--print-config", action="store_true", help="print the demo configuration and exit")
     p.set_defaults(func=_demo)
@@ -242,11 +242,31 @@ def _parser():
     p.add_argument("dir", help="run directory")
     p.set_defaults(func=_figures)
 
+    p = sub.add_parser("plot", help="figures of a run directory: maps, dry-spot growth, profiles (PNG)")
+    p.add_argument("dir", help="run directory")
+    p.add_argument("--time", type=float, default=None, help="time (s) of the maps (default: the last snapshot)")
+    p.set_defaults(func=_plot)
+
+    p = sub.add_parser("movie", help="movie of the film thickness over the snapshots of a run (MP4 or GIF)")
+    p.add_argument("dir", help="run directory")
+    p.add_argument("--out", help="file to write, .mp4 or .gif (default DIR/movie.mp4)")
+    p.add_argument("--fps", type=float, default=8, help="frames per second (default 8)")
+    p.set_defaults(func=_movie)
+
+    p = sub.add_parser("sweep", help="run a parameter sweep on Dask; one table of the cases' summaries")
+    p.add_argument("sweep", help="sweep TOML: base = \"case.toml\", mode = \"product\"|\"zip\", [sweep] keys")
+    p.add_argument("--out", required=True, help="output directory (one run directory per case, reused)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes of the local cluster (default 2)")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(func=_sweep)
+
     p = sub.add_parser("paper", help="run the paper's cases for Fig. 5, 7 or 8 and draw the figure")
     p.add_argument("--figure", type=int, choices=(5, 7, 8), required=True, help="paper figure")
     p.add_argument("--out", required=True, help="output directory (one sub-directory per case, reused)")
     p.add_argument("--quick", action="store_true", help="coarse settings: minutes instead of hours per case")
-    p.add_argument("--jobs", type=int, default=2, help="cases run in parallel (processes; default 2)")
+    p.add_argument("--jobs", type=int, default=2, help="worker processes of the local Dask cluster (default 2)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=_paper)
 

@@ -20,7 +20,7 @@ trajectories are compared step by step at equal times. ``DIR/compare.json`` hold
   step control: it stops at its first failed step, named in ``failure``, and the entry's
   ``iterations_monolithic``/``wall_monolithic`` cover the same steps).
 
-Plots (matplotlib, Agg): ``compare_diff.png`` (differences against time) and
+Plots (matplotlib figures, no pyplot): ``compare_diff.png`` (differences against time) and
 ``convergence.png`` (residual against iteration for the step the fixed point found hardest).
 """
 
@@ -209,14 +209,13 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
 
 def write_plots(out, report, seq, mono):
     """``compare_diff.png`` and ``convergence.png`` in ``out``; returns their paths."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plots import new_figure, readable_ticks
 
     out = pathlib.Path(out)
     paths = [out / "compare_diff.png", out / "convergence.png"]
     rows = report["per_step"]
-    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    fig = new_figure(5.5, 3.8)
+    ax = fig.add_subplot()
     if rows:
         t = [r["time"] for r in rows]
         tiny = 1e-17  # exact agreement (the rigid sphere) on a log axis
@@ -229,11 +228,12 @@ def write_plots(out, report, seq, mono):
     ax.set_title(f"fixed-point tol {report['tolerance_sequential']:.0e}, "
                  f"Newton tol {report['tolerance_monolithic']:.0e}", fontsize=9)
     ax.legend(fontsize=8)
+    readable_ticks(ax)
     fig.tight_layout()
     fig.savefig(paths[0], dpi=120)
-    plt.close(fig)
 
-    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    fig = new_figure(5.5, 3.8)
+    ax = fig.add_subplot()
     if rows:
         k = int(np.argmax([r["fixed_point"] for r in rows]))
         hs, hm = seq[k]["result"].history, mono[k]["result"].history
@@ -249,5 +249,4 @@ def write_plots(out, report, seq, mono):
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(paths[1], dpi=120)
-    plt.close(fig)
     return paths

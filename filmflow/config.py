@@ -243,7 +243,7 @@ class TimeConfig(_Section):
 
 @dataclass(frozen=True)
 class OutputConfig(_Section):
-    """``[output]``: diagnostics.csv gets a row every accepted step; field snapshots less often."""
+    """``[output]``: run.nc gets the diagnostics of every accepted step; the fields less often."""
 
     name = "output"
     every: int = _param(10, "", "write a field snapshot every N accepted steps (and at the end)",
@@ -425,6 +425,11 @@ class Config:
         return out
 
     # -- dictionaries and TOML ------------------------------------------------------------------
+
+    @classmethod
+    def default(cls):
+        """The default configuration (every key at its default)."""
+        return cls()
 
     @classmethod
     def from_dict(cls, data):

@@ -1,4 +1,4 @@
-"""Scalar diagnostics of a film state: the columns of ``diagnostics.csv``.
+"""Scalar diagnostics of a film state: the diagnostics variables of ``run.nc``.
 
 Functions take the grid (``x``, ``y`` cell centres in m, ``cell_area`` m^2, ``weight`` = 1, or
 4 for the quarter domain ``[0, L]^2``, ``symmetry``), the substrate topography (m) and a
@@ -21,11 +21,25 @@ import numpy as np
 COLUMNS = ("time", "dt", "apex_position", "load", "h_center", "h_min", "p_center", "contact_radius", "A_dry",
            "A_spot", "r_cl_axis", "r_cl_diagonal", "fixed_point_iterations", "fixed_point_residual", "volume",
            "outflow_total")
-"""Column order of diagnostics.csv (SI units: s, s, m, N, m, m, Pa, m, m^2, m^2, m, m, -, -, m^3, m^3)."""
+"""Diagnostics in order (SI units: s, s, m, N, m, m, Pa, m, m^2, m^2, m, m, -, -, m^3, m^3)."""
 
 UNITS = dict(time="s", dt="s", apex_position="m", load="N", h_center="m", h_min="m", p_center="Pa",
              contact_radius="m", A_dry="m^2", A_spot="m^2", r_cl_axis="m", r_cl_diagonal="m", fixed_point_iterations="1",
              fixed_point_residual="1", volume="m^3", outflow_total="m^3")
+
+LONG_NAMES = dict(
+    time="time", dt="accepted step size", apex_position="apex height D of the undeformed sphere",
+    load="integral of the traction q over the plane", h_center="film thickness at the origin",
+    h_min="smallest film thickness", p_center="film pressure at the origin",
+    contact_radius="contact-spot radius (film pressure at 1% of its peak, along y = 0)",
+    A_dry="dry base-plane area (h below the spinodal thickness)", A_spot="area of the dry spot grown from the origin",
+    r_cl_axis="contact-line distance from the origin along y = 0",
+    r_cl_diagonal="contact-line distance from the origin along y = x",
+    fixed_point_iterations="fixed-point iterations of the accepted step",
+    fixed_point_residual="relative fixed-point residual of the accepted step",
+    volume="liquid volume in the domain (full plane)",
+    outflow_total="liquid volume that has left through the open boundary")
+"""Meaning of each column (the ``long_name`` of the run.nc variables)."""
 
 # Fraction of the peak film pressure that marks the edge of the contact spot.
 CONTACT_EDGE_FRACTION = 0.01
@@ -174,7 +188,7 @@ def contact_line_radii(grid, h, topography, threshold):
 
 
 def diagnostics_row(grid, topography, state, result=None, outflow_total=0.0, dry_threshold=0.0):
-    """The diagnostics.csv row of ``state`` (dict keyed by :data:`COLUMNS`).
+    """The diagnostics row of ``state`` (dict keyed by :data:`COLUMNS`).
 
     ``result`` is the :class:`~filmflow.state.StepResult` that produced the state (None for the
     initial state: dt, iterations and residual 0); ``outflow_total`` the cumulative liquid

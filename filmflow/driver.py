@@ -16,7 +16,6 @@ happened, and :class:`RunError` is raised with a message naming the time and ste
 
 import dataclasses
 import math
-import sys
 import time as _time
 from dataclasses import dataclass, field
 
@@ -44,7 +43,7 @@ class RunSummary:
     """How a run went. ``status`` "completed", "failed" or "interrupted"; ``steps`` accepted
     steps; ``rejected`` retried ones; ``iterations`` fixed-point iterations of all attempts;
     ``wall_time`` (s); ``final_state`` the last accepted state; ``rows`` the diagnostics rows
-    (the initial state first); ``snapshots`` the files written."""
+    (the initial state first); ``snapshots`` the steps whose fields were written."""
 
     status: str
     message: str
@@ -63,7 +62,7 @@ class RunSummary:
         d = {k: v for k, v in dataclasses.asdict(self).items()
              if k not in ("final_state", "rows", "snapshots", "dewetting")}
         d["final_time"] = float(self.final_state.time) if self.final_state is not None else None
-        d["snapshots"] = [str(p) for p in self.snapshots]
+        d["snapshots"] = [int(k) for k in self.snapshots]
         if self.dewetting is not None:
             d.update(self.dewetting)
         return d
@@ -78,38 +77,35 @@ class RunError(RuntimeError):
 
 
 class Progress:
-    """A one-line progress bar over simulated time on a log scale (runs span many decades),
-    drawn on ``stream`` only when it is a terminal; redrawn at most every ``interval`` s."""
+    """Progress bar over simulated time (linear: t / time.end), with the elapsed wall time and
+    the accepted steps, from ``tqdm.auto`` (a widget in a notebook, a text line elsewhere, on
+    ``stream``, default stderr); nothing at all when not ``enabled``."""
 
-    def __init__(self, t_start, t_end, stream=None, enabled=True, width=30, interval=0.2):
-        self.stream = sys.stderr if stream is None else stream
-        self.enabled = bool(enabled) and hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.t0 = max(t_start, t_end * 1e-12)
+    def __init__(self, t_start, t_end, stream=None, enabled=True, interval=0.5):
+        self.enabled = bool(enabled)
         self.t_end = t_end
-        self.width, self.interval = width, interval
-        self._last = -math.inf
+        self._bar = None
+        if self.enabled:
+            from tqdm.auto import tqdm
 
-    def fraction(self, t):
-        if t >= self.t_end:
-            return 1.0
-        return min(1.0, max(0.0, math.log(max(t, self.t0) / self.t0) / math.log(self.t_end / self.t0)))
+            self._bar = tqdm(total=t_end, initial=t_start, file=stream, mininterval=interval, unit="s",
+                             bar_format="{l_bar}{bar}| t = {n:.4g} / {total:.4g} s [{elapsed}{postfix}]")
 
     def update(self, t, step, dt, iterations, force=False):
-        if not self.enabled:
+        if self._bar is None:
             return
-        now = _time.monotonic()
-        if not force and now - self._last < self.interval:
-            return
-        self._last = now
-        n = int(round(self.fraction(t) * self.width))
-        bar = "#" * n + "-" * (self.width - n)
-        self.stream.write(f"\r[{bar}] t = {t:.3e} / {self.t_end:.3g} s  step {step}  dt {dt:.2e} s  it {iterations}  ")
-        self.stream.flush()
+        self._bar.n = min(t, self.t_end)
+        if not force:  # the closing redraw keeps the last step's numbers
+            self._bar.set_postfix_str(f"step {step}, dt {dt:.2e} s, {iterations} it", refresh=False)
+        if force:
+            self._bar.refresh()
+        else:
+            self._bar.update(0)  # redraws at most every mininterval
 
     def close(self):
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 def _finite(state):
@@ -123,7 +119,7 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
     ``write_snapshot(state, index)`` and ``write_summary(dict)`` (a
     :class:`filmflow.io.RunWriter`), or None. Snapshots: the initial state (index 0), every
     ``output.every`` accepted steps, and the final (or last good) state. ``progress``: draw a
-    progress bar on ``stream`` (default stderr) if it is a terminal.
+    progress bar (:class:`Progress`) on ``stream`` (default stderr).
     Returns a :class:`RunSummary`; raises :class:`RunError` (carrying the summary) on failure.
     """
     cfg = model.config
@@ -151,7 +147,7 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
             writer.write_summary(summary.to_dict())
         return summary
 
-    bar = Progress(T.dt_initial, T.end, stream=stream, enabled=progress)
+    bar = Progress(0.0, T.end, stream=stream, enabled=progress)
     state = model.initial_state()
     if not _finite(state):
         raise RunError(finish("failed", "the initial state has non-finite values").message, summary)

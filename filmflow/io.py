@@ -1,125 +1,232 @@
-"""Run output: the resolved configuration, the diagnostics table, field snapshots.
+"""Run output: one NetCDF4 dataset per run, appended as the run goes.
 
 Layout of a run directory ``DIR``::
 
-    DIR/config.toml                      the resolved configuration (``filmflow run`` accepts it)
-    DIR/diagnostics.csv                  one row per accepted step (filmflow.diagnostics.COLUMNS)
-    DIR/snapshots/snapshot_000012.nc     fields after accepted step 12 (NetCDF3)
-    DIR/summary.json                     how the run ended (written last)
+    DIR/config.toml      the resolved configuration (``filmflow run`` accepts it)
+    DIR/run.nc           diagnostics of every accepted step and the field snapshots (NetCDF4/HDF5)
+    DIR/checkpoint.npz   the solver state to resume from (``filmflow run --resume``)
+    DIR/summary.json     how the run ended, paths relative to DIR (written last)
 
-Each diagnostics row is flushed when written and each snapshot is written to a temporary file
-and renamed, so a killed run leaves only complete files. Snapshots are NetCDF3 files written
-with ``scipy.io.netcdf_file`` (no extra dependency): dims ``(x, y)``, coordinates ``x``, ``y``
-(m), variables ``h``, ``p``, ``w``, ``q``, ``topography`` with ``units`` and ``long_name``,
-global attributes ``time`` (s), ``apex`` (m) and ``step``. xarray opens one with
-``xr.open_dataset(path)`` and a series with ``xr.open_mfdataset(paths, combine="nested",
-concat_dim="time")``.
+``run.nc`` follows the CF conventions (``Conventions = "CF-1.10"``): an unlimited ``time``
+dimension (s) with one entry per accepted step (the initial state first), coordinates ``x``,
+``y`` (m, cell centres), fields ``h``, ``p``, ``w``, ``q`` on ``(time, y, x)``, the
+``topography`` on ``(y, x)``, and the diagnostics of :mod:`filmflow.diagnostics` as 1-D
+variables on ``time``, each with ``units`` and ``long_name``. Fields are stored at the
+snapshot steps only (every ``output.every`` steps and the last); between them they read as
+NaN and take no space on disk (one HDF5 chunk per time, never written). ``snapshot`` is 1
+where the fields are stored: :func:`snapshots` selects those times. Global attributes: the
+package version (``filmflow_version``), the resolved configuration (``config``, TOML), and
+``symmetry``: ``"quarter"`` when only ``x, y > 0`` was solved (mirror planes at x = 0 and
+y = 0); :func:`unfold` mirrors such a dataset onto the full square.
 
-The writer is an object with ``write_step``, ``write_snapshot`` and ``close`` so that a later
-issue can replace the snapshot files by one NetCDF with a time dimension and add
-checkpoint/resume without touching the driver.
+Written with h5netcdf (pure Python over h5py, so no netCDF C library to build, and xarray's
+own engine for NetCDF4). Every append is followed by an HDF5 flush, so a run killed at any
+moment (SIGKILL included) leaves a file that opens with every step flushed before the kill.
 """
 
+import contextlib
 import json
 import os
 import pathlib
+import signal
+import time
 
 import numpy as np
-import scipy.io
 
-from .diagnostics import COLUMNS
+from .diagnostics import COLUMNS, LONG_NAMES, UNITS
+
+DATASET = "run.nc"
+CHECKPOINT = "checkpoint.npz"
 
 FIELDS = {
     "h": ("m", "film thickness"),
     "p": ("Pa", "film pressure p_f (ambient = 0)"),
     "w": ("m", "normal elastomer displacement (positive away from the substrate)"),
     "q": ("Pa", "normal traction on the elastomer, p_f + Pi(h)"),
-    "topography": ("m", "substrate height z_topo above the base plane"),
 }
 
 
-def snapshot_path(out_dir, index):
-    return pathlib.Path(out_dir) / "snapshots" / f"snapshot_{index:06d}.nc"
+def version():
+    """The installed filmflow version (the ``version`` of setup.cfg)."""
+    from . import __version__
+
+    return __version__
 
 
 def check_output_dir(out_dir, overwrite=False):
     """Raise ValueError unless ``out_dir`` can take a new run: not a file, and not holding a
-    run already (a ``diagnostics.csv``) unless ``overwrite``. Creates nothing. Returns the path."""
+    run already (a ``run.nc``) unless ``overwrite``. Creates nothing. Returns the path."""
     out_dir = pathlib.Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise ValueError(f"output directory {str(out_dir)!r} exists and is not a directory")
-    if (out_dir / "diagnostics.csv").exists() and not overwrite:
-        raise ValueError(f"{str(out_dir)!r} already holds a run (diagnostics.csv); "
-                         f"choose another output directory or overwrite it")
+    if (out_dir / DATASET).exists() and not overwrite:
+        raise ValueError(f"{str(out_dir)!r} already holds a run ({DATASET}); choose another output "
+                         f"directory, overwrite it, or resume it")
     return out_dir
+
+
+@contextlib.contextmanager
+def deferred_signals():
+    """Hold SIGINT and SIGTERM back while the block runs, deliver them after: a Ctrl-C or a
+    batch system's kill then never lands in the middle of an HDF5 write (an interrupted write
+    leaves the library's objects unusable, and the driver still has to write the last state)."""
+    mask = getattr(signal, "pthread_sigmask", None)
+    if mask is None:
+        yield
+        return
+    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        mask(signal.SIG_SETMASK, old)
+
+
+def _h5file(path, mode):
+    import h5netcdf
+
+    # no HDF5 file lock: a notebook may open a run that is still being written
+    return h5netcdf.File(path, mode, locking=False)
 
 
 class RunWriter:
     """Writes one run into ``out_dir`` (created if missing).
 
-    Refuses a directory that already holds a run (a ``diagnostics.csv``) unless ``overwrite``,
-    in which case the old diagnostics and snapshots are removed first, so two runs never mix.
-    Call :meth:`set_geometry` (the driver does) before the first snapshot.
+    Refuses a directory that already holds a run unless ``overwrite`` (the old files are then
+    removed first, so two runs never mix). ``resume_steps``: continue the run already in
+    ``out_dir`` after its accepted step ``resume_steps`` (the checkpoint's): later steps in
+    ``run.nc`` are dropped, as the resumed run writes them again. Call :meth:`set_geometry`
+    (the driver does) before the first snapshot.
     """
 
-    def __init__(self, out_dir, config, overwrite=False):
-        self.out_dir = check_output_dir(out_dir, overwrite)
+    def __init__(self, out_dir, config, overwrite=False, resume_steps=None):
+        self.out_dir = pathlib.Path(out_dir)
         self.config = config
-        csv = self.out_dir / "diagnostics.csv"
-        self.snapshot_dir = self.out_dir / "snapshots"
-        self.snapshot_dir.mkdir(parents=True, exist_ok=True)
-        for old in [csv, self.out_dir / "summary.json", *self.snapshot_dir.glob("snapshot_*.nc")]:
-            old.unlink(missing_ok=True)
-        (self.out_dir / "config.toml").write_text(config.to_toml(header="filmflow configuration of this run"))
-        self._csv = open(csv, "w", newline="")
-        self._csv.write(",".join(COLUMNS) + "\n")
-        self._csv.flush()
-        self.x = self.y = self.topography = None
-        self.snapshots = []
+        self.path = self.out_dir / DATASET
+        self._file = None
+        self.steps = 0
+        if resume_steps is None:
+            check_output_dir(self.out_dir, overwrite)
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+            for old in (self.path, self.out_dir / "summary.json", self.out_dir / CHECKPOINT,
+                        self.out_dir / "diagnostics.csv"):
+                old.unlink(missing_ok=True)
+            (self.out_dir / "config.toml").write_text(
+                config.to_toml(header=f"filmflow {version()} configuration of this run"))
+        else:
+            self._file = _h5file(self.path, "a")
+            self.steps = int(resume_steps) + 1
+            if self._file.dimensions["time"].size < self.steps:
+                raise ValueError(f"{str(self.path)!r} holds {self._file.dimensions['time'].size} steps, "
+                                 f"fewer than the checkpoint's {self.steps}")
+            self._resize(self.steps)
+            (self.out_dir / "summary.json").unlink(missing_ok=True)
 
     def set_geometry(self, grid, topography):
-        """Coordinates (``grid.x``, ``grid.y``, m) and topography (m) written into every snapshot."""
-        self.x, self.y = np.asarray(grid.x, float), np.asarray(grid.y, float)
-        self.topography = np.asarray(topography, float)
+        """Create ``run.nc`` with coordinates ``grid.x``, ``grid.y`` (m) and ``topography`` (m)."""
+        if self._file is not None:
+            return
+        with deferred_signals():
+            self._create(np.asarray(grid.x, float), np.asarray(grid.y, float), topography)
+
+    def _create(self, x, y, topography):
+        # built under a temporary name and renamed once complete and flushed: a reader never
+        # meets a half-made file (HDF5 then keeps a stale view of it for the whole process)
+        part = self.path.with_name(self.path.name + ".part")
+        f = self._file = _h5file(part, "w")
+        f.attrs.update({
+            "Conventions": "CF-1.10",
+            "title": "filmflow run: liquid film between a soft sphere and a micropillar array",
+            "source": f"filmflow {version()}",
+            "references": "Elastohydrodynamic Dewetting of Thin Liquid Films, Langmuir 2020",
+            "filmflow_version": version(),
+            "config": self.config.to_toml(header=f"filmflow {version()} configuration of this run"),
+            "symmetry": self.config.domain.symmetry,
+        })
+        f.dimensions = {"time": None, "y": len(y), "x": len(x)}
+        for name, values in (("x", x), ("y", y)):
+            v = f.create_variable(name, (name,), "f8", data=values)
+            v.attrs.update(units="m", long_name=f"cell-centre coordinate {name}", axis=name.upper())
+        t = f.create_variable("time", ("time",), "f8", chunks=(1024,))
+        t.attrs.update(units="s", long_name="time since the sphere was set down", standard_name="time",
+                       axis="T")
+        z = f.create_variable("topography", ("y", "x"), "f8", data=np.asarray(topography, float).T)
+        z.attrs.update(units="m", long_name="substrate height z_topo above the base plane")
+        for name, (units, long_name) in FIELDS.items():
+            v = f.create_variable(name, ("time", "y", "x"), "f8", chunks=(1, len(y), len(x)),
+                                  fillvalue=np.nan)
+            v.attrs.update(units=units, long_name=long_name)
+        v = f.create_variable("apex", ("time",), "f8", chunks=(1024,), fillvalue=np.nan)
+        v.attrs.update(units="m", long_name="apex height D of the undeformed sphere above the base plane")
+        # no _FillValue: HDF5 fills with 0 and xarray leaves the flag unmasked
+        v = f.create_variable("snapshot", ("time",), "i1", chunks=(1024,))
+        v.attrs.update(units="1", long_name="1 where the fields are stored")
+        for name in COLUMNS[1:]:
+            v = f.create_variable(name, ("time",), "f8", chunks=(1024,), fillvalue=np.nan)
+            v.attrs.update(units=UNITS[name], long_name=LONG_NAMES[name])
+        self._flush()
+        os.replace(part, self.path)
+
+    def _resize(self, n):
+        self._file.resize_dimension("time", n)
+
+    def _flush(self):
+        # h5netcdf's flush writes its own bookkeeping only; the HDF5 flush puts the data on disk
+        self._file.flush()
+        self._file._h5file.flush()
 
     def write_step(self, row):
-        """Append one diagnostics row (dict with the keys COLUMNS) and flush it to disk."""
-        self._csv.write(",".join(_csv_value(row[c]) for c in COLUMNS) + "\n")
-        self._csv.flush()
+        """Append one diagnostics row (dict keyed by COLUMNS) at the next time and flush."""
+        if self._file is None:
+            raise RuntimeError("RunWriter.set_geometry(grid, topography) must be called before write_step")
+        k = self.steps
+        with deferred_signals():
+            self._resize(k + 1)
+            f = self._file
+            f.variables["time"][k] = row["time"]
+            for name in COLUMNS[1:]:
+                f.variables[name][k] = row[name]
+            self.steps = k + 1
+            self._flush()
 
     def write_snapshot(self, state, index):
-        """Write the fields of ``state`` after accepted step ``index``; returns the path."""
-        if self.x is None:
+        """Store the fields of ``state`` at time index ``index`` (its diagnostics row, written
+        before); returns ``index``."""
+        if self._file is None:
             raise RuntimeError("RunWriter.set_geometry(grid, topography) must be called before write_snapshot")
-        path = snapshot_path(self.out_dir, index)
-        tmp = path.with_suffix(".nc.part")
-        with scipy.io.netcdf_file(tmp, "w", version=2) as f:
-            f.title = "filmflow snapshot"
-            # numpy doubles: scipy stores a Python float attribute as 32-bit NC_FLOAT
-            f.time = np.float64(state.time)
-            f.apex = np.float64(state.apex)
-            f.step = int(index)
-            for name, values in (("x", self.x), ("y", self.y)):
-                f.createDimension(name, len(values))
-                v = f.createVariable(name, "d", (name,))
-                v[:] = values
-                v.units, v.long_name = "m", f"cell-centre coordinate {name}"
-            fields = dict(h=state.h, p=state.p, w=state.w, q=state.q, topography=self.topography)
-            for name, (units, long_name) in FIELDS.items():
-                v = f.createVariable(name, "d", ("x", "y"))
-                v[:] = np.asarray(fields[name], float)
-                v.units, v.long_name = units, long_name
-        os.replace(tmp, path)
-        self.snapshots.append(path)
-        return path
+        if not 0 <= index < self.steps:
+            raise ValueError(f"snapshot index {index} has no diagnostics row (rows 0..{self.steps - 1})")
+        f = self._file
+        with deferred_signals():
+            for name in FIELDS:
+                f.variables[name][index] = np.asarray(getattr(state, name), float).T
+            f.variables["apex"][index] = float(state.apex)
+            f.variables["snapshot"][index] = 1
+            self._flush()
+        return int(index)
+
+    def write_checkpoint(self, checkpoint):
+        """Write ``checkpoint`` (see :func:`filmflow.checkpoint.save`) atomically."""
+        from .checkpoint import save
+
+        with deferred_signals():
+            save(self.out_dir / CHECKPOINT, checkpoint)
 
     def write_summary(self, summary):
-        """Write ``summary.json`` (a JSON-serialisable dict: status, message, counts)."""
-        (self.out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        """Write ``summary.json``: ``summary`` plus the version, the configuration and the
+        dataset's path relative to the run directory."""
+        full = {**summary, "filmflow_version": version(), "dataset": DATASET, "config_file": "config.toml",
+                "config": self.config.to_dict()}
+        text = json.dumps(full, indent=2, default=_json_default) + "\n"
+        tmp = self.out_dir / "summary.json.part"
+        with deferred_signals():
+            tmp.write_text(text)
+            os.replace(tmp, self.out_dir / "summary.json")
 
     def close(self):
-        if not self._csv.closed:
-            self._csv.close()
+        if self._file is not None:
+            with deferred_signals():
+                self._file.close()
+            self._file = None
 
     def __enter__(self):
         return self
@@ -128,32 +235,65 @@ class RunWriter:
         self.close()
 
 
-def _csv_value(value):
-    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
-        return str(int(value))
-    return repr(float(value))  # round-trips exactly; nan and inf as numpy reads them
+def _json_default(value):
+    if isinstance(value, float) or hasattr(value, "item"):
+        return float(value)
+    raise TypeError(f"not JSON-serialisable: {value!r}")
 
 
-def read_diagnostics(path):
-    """diagnostics.csv (file or run directory) as ``{column: float array}``."""
-    path = pathlib.Path(path)
-    if path.is_dir():
-        path = path / "diagnostics.csv"
-    table = np.genfromtxt(path, delimiter=",", names=True, ndmin=1)
-    return {name: np.atleast_1d(table[name]).astype(float) for name in table.dtype.names}
+def _dataset_path(run_dir):
+    run_dir = pathlib.Path(run_dir)
+    path = run_dir / DATASET if run_dir.is_dir() else run_dir
+    if not path.is_file():
+        raise ValueError(f"no run in {str(run_dir)!r}: {str(path)!r} does not exist")
+    return path
 
 
-def read_snapshot(path):
-    """One snapshot as a dict: arrays ``x``, ``y``, ``h``, ``p``, ``w``, ``q``, ``topography``
-    and scalars ``time``, ``apex``, ``step``."""
-    with scipy.io.netcdf_file(path, "r", mmap=False) as f:
-        out = {name: f.variables[name][:].copy() for name in ("x", "y", *FIELDS)}
-        out["time"] = float(f.time)
-        out["apex"] = float(f.apex)
-        out["step"] = int(f.step)
-    return out
+_READ_ATTEMPTS = 5
 
 
-def list_snapshots(out_dir):
-    """Snapshot paths of a run directory, in step order."""
-    return sorted((pathlib.Path(out_dir) / "snapshots").glob("snapshot_*.nc"))
+def open_run(run_dir, full_plane=False):
+    """The run in ``run_dir`` (a directory or its run.nc) as an ``xarray.Dataset``, finished,
+    failed, killed or still running. ``full_plane``: mirror a quarter-domain run onto the
+    full square (:func:`unfold`). The dataset is loaded into memory, the file closed; a file
+    caught in the middle of an append (the run is still going) is read again, up to 5 times."""
+    import xarray as xr
+
+    path = _dataset_path(run_dir)
+    for attempt in range(_READ_ATTEMPTS):
+        try:
+            with xr.open_dataset(path, engine="h5netcdf", lock=False, driver_kwds={"locking": False}) as ds:
+                ds = ds.load()
+            break
+        except (OSError, RuntimeError, KeyError, ValueError) as err:
+            # a run still going can be caught in the middle of an append: read it again
+            if attempt == _READ_ATTEMPTS - 1:
+                raise ValueError(f"cannot read {str(path)!r}: {type(err).__name__}: {err}") from err
+            time.sleep(0.2)
+    return unfold(ds) if full_plane else ds
+
+
+def unfold(ds):
+    """A quarter-domain dataset (``symmetry = "quarter"``: x, y > 0, fields even about x = 0
+    and y = 0) mirrored onto the full square; any other dataset unchanged."""
+    import xarray as xr
+
+    if ds.attrs.get("symmetry") != "quarter":
+        return ds
+    for dim in ("x", "y"):
+        mirror = ds.isel({dim: slice(None, None, -1)})
+        mirror = mirror.assign_coords({dim: -mirror[dim].values})
+        ds = xr.concat([mirror, ds], dim=dim, data_vars="minimal", coords="minimal", compat="override")
+    return ds.assign_attrs(symmetry="none")
+
+
+def snapshots(ds):
+    """The times of ``ds`` at which the fields are stored."""
+    return ds.isel(time=np.flatnonzero(ds["snapshot"].values == 1))
+
+
+def read_diagnostics(run_dir):
+    """The diagnostics of a run (directory or run.nc) as ``{column: float array}``, one entry
+    per accepted step (the initial state first)."""
+    ds = open_run(run_dir)
+    return {name: np.asarray(ds[name].values, float) for name in COLUMNS}

@@ -12,15 +12,12 @@ for the periods :data:`PERIODS` (inf = flat). Two settings:
   (4 cells across the edge), h* = 50 nm, quarter domain: 410k cells, hours per case.
 
 A case runs in its own directory (``DIR/<name>``, see :func:`case_name`) and stops when the dry
-spot reaches the contact-spot edge; a directory that already holds a completed run of the same
-configuration is reused, so the three figures share their runs. :func:`run_case` is a plain
-function of (config, directory), so a sweep can map it over any executor.
+spot reaches the contact-spot edge. The cases of a figure run as a Dask sweep
+(:mod:`filmflow.sweep`): a directory that already holds a completed run of the same
+configuration is reused, so the three figures share their runs, and a killed case resumes.
 """
 
-import concurrent.futures
-import json
 import math
-import pathlib
 
 from .config import Config
 
@@ -51,9 +48,10 @@ def case_name(period):
     return "flat" if math.isinf(period) else f"dp{round(period * 1e6):03d}"
 
 
-def case_config(period, quick=True):
-    """The :class:`Config` of the paper case with pillar period ``period`` (m, inf = flat)."""
-    s = SETTINGS["quick" if quick else "full"]
+def case_config(period, quick=True, settings=None):
+    """The :class:`Config` of the paper case with pillar period ``period`` (m, inf = flat), at
+    the quick or full :data:`SETTINGS`, or at ``settings`` (a dict with the same keys)."""
+    s = settings if settings is not None else SETTINGS["quick" if quick else "full"]
     young, poisson = 1.365e6, 0.499
     contact_modulus = young / (1 - poisson**2)
     a = s["contact_radius"]
@@ -99,69 +97,29 @@ def small_flat_case(cells=64, end=0.6):
     })
 
 
-def _completed(out_dir, config):
-    """The summary of a completed run of ``config`` in ``out_dir``, or None."""
-    out_dir = pathlib.Path(out_dir)
-    try:
-        summary = json.loads((out_dir / "summary.json").read_text())
-        same = Config.from_toml(out_dir / "config.toml") == config
-    except (OSError, ValueError):
-        return None
-    return summary if same and summary.get("status") == "completed" else None
+def run_case(config, out_dir):
+    """Run ``config`` into ``out_dir`` (reusing a completed run of it, resuming a killed one);
+    return the summary dict, ``status = "failed"`` with a ``message`` if it failed
+    (:func:`filmflow.sweep.run_case`)."""
+    from .sweep import run_case as run_one
+
+    return run_one(config, out_dir)
 
 
-def run_case(config, out_dir, progress=False):
-    """Run ``config`` into ``out_dir`` unless it holds a completed run of it; return the
-    summary dict (summary.json). A failed run raises :class:`filmflow.driver.RunError` and
-    keeps its files."""
-    import warnings
+def figure_sweep(periods, quick=True):
+    """The paper cases of ``periods`` as a :class:`filmflow.sweep.Sweep` over
+    ``substrate.period`` (zip mode), each in the folder :func:`case_name`."""
+    from .sweep import Case, Sweep
 
-    from .coupling import ResolutionWarning, build_model
-    from .driver import run
-    from .io import RunWriter
-
-    done = _completed(out_dir, config)
-    if done is not None:
-        return done
-    with warnings.catch_warnings():
-        # the quick settings resolve the contact-line zone with ~1.2 cells, on purpose
-        warnings.simplefilter("ignore", ResolutionWarning)
-        model = build_model(config)
-    with RunWriter(out_dir, config, overwrite=True) as writer:
-        return run(model, writer, progress=progress).to_dict()
+    cases = tuple(Case(case_name(p), {"substrate.period": p}, case_config(p, quick)) for p in periods)
+    return Sweep(cases, ("substrate.period",), "zip", {"substrate.period": list(periods)})
 
 
-def run_cases(periods, out_dir, quick=True, jobs=1, log=print):
-    """Run the cases of ``periods`` under ``out_dir`` with ``jobs`` processes; return
-    ``{name: summary dict}`` (a failed case: ``{"status": "failed", "message": ...}``)."""
-    out_dir = pathlib.Path(out_dir)
-    configs = {case_name(p): case_config(p, quick) for p in periods}
-    results = {}
-    if jobs <= 1:
-        for name, cfg in configs.items():
-            results[name] = _guarded(cfg, out_dir / name)
-            log(_line(name, results[name]))
-        return results
-    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(_guarded, cfg, out_dir / name): name for name, cfg in configs.items()}
-        for future in concurrent.futures.as_completed(futures):
-            name = futures[future]
-            results[name] = future.result()
-            log(_line(name, results[name]))
-    return {name: results[name] for name in configs}
+def run_cases(periods, out_dir, quick=True, workers=2, scheduler=None, log=print):
+    """Run the cases of ``periods`` under ``out_dir`` as a Dask sweep (:func:`filmflow.sweep.run_sweep`:
+    ``workers`` local processes or the ``scheduler`` at an address); return ``{name: row}``
+    of ``summary.csv`` (``status``, ``message``, ``t_nuc``, ...)."""
+    from .sweep import run_sweep
 
-
-def _guarded(config, out_dir):
-    from .driver import RunError
-
-    try:
-        return run_case(config, out_dir)
-    except RunError as err:
-        return {**err.summary.to_dict(), "status": "failed", "message": str(err)}
-
-
-def _line(name, summary):
-    t_nuc = summary.get("t_nuc")
-    nuc = f"t_nuc = {t_nuc:.3g} s" if t_nuc is not None else "no nucleation"
-    return (f"  {name}: {summary.get('status')}, {summary.get('steps')} steps, {summary.get('iterations')} "
-            f"fixed-point iterations, {summary.get('wall_time', 0):.0f} s; {nuc}")
+    rows, _ = run_sweep(figure_sweep(periods, quick), out_dir, scheduler=scheduler, workers=workers, log=log)
+    return {row["case"]: row for row in rows}

@@ -8,11 +8,12 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from filmflow.cli import main
 from filmflow.config import Config, demo_config, load_config
-from filmflow.io import list_snapshots, read_diagnostics, read_snapshot
+from filmflow.io import open_run, read_diagnostics
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -74,7 +75,7 @@ def test_missing_config_and_existing_run_exit_2(capsys, tmp_path):
     assert main(["run", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o")]) == 2
     assert "cannot read" in capsys.readouterr().err
     (tmp_path / "o").mkdir()
-    (tmp_path / "o" / "diagnostics.csv").write_text("time\n")
+    (tmp_path / "o" / "run.nc").write_text("")
     cfg = tmp_path / "c.toml"
     cfg.write_text(TINY)
     assert main(["run", str(cfg), "--out", str(tmp_path / "o")]) == 2
@@ -94,10 +95,9 @@ def test_run_real_model_writes_files_and_figures(capsys, tmp_path):
     assert d["load"] == pytest.approx(3.7e-4, rel=1e-6)
     total = d["volume"] + d["outflow_total"]
     assert total[-1] == pytest.approx(total[0], rel=1e-5)
-    assert [p.name for p in list_snapshots(out)] == ["snapshot_000000.nc", "snapshot_000002.nc",
-                                                     "snapshot_000003.nc"]
-    assert main(["figures", str(out)]) == 0
-    for name in ("profiles.png", "h_center.png", "h_map.png"):
+    assert np.flatnonzero(open_run(out)["snapshot"].values).tolist() == [0, 2, 3]
+    assert main(["plot", str(out)]) == 0
+    for name in ("map_h.png", "map_p.png", "dewetting.png", "profiles.png"):
         assert (out / name).stat().st_size > 1000
 
 
@@ -111,7 +111,7 @@ def test_failing_run_exits_1_and_keeps_files(capsys, tmp_path):
     err = capsys.readouterr().err
     assert "run failed" in err and "dt_min" in err and "at t = 0 s" in err
     assert (out / "summary.json").exists() and len(read_diagnostics(out)["time"]) == 1
-    assert list_snapshots(out)
+    assert open_run(out)["snapshot"].values.tolist() == [1]
 
 
 def test_console_entry_point_as_module():
@@ -132,18 +132,17 @@ def test_sigterm_keeps_the_last_state_and_a_summary(tmp_path):
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
-            csv = out / "diagnostics.csv"
-            if csv.exists() and csv.read_text().count("\n") >= 3:
+            if (out / "run.nc").exists() and open_run(out).sizes["time"] >= 3:
                 break
             time.sleep(0.1)
         proc.terminate()
         _, err = proc.communicate(timeout=60)
     finally:
         proc.kill()
-    assert proc.returncode == 143 and "terminated" in err
+    assert proc.returncode == 143 and "terminated" in err, err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] >= 1
-    assert read_snapshot(list_snapshots(out)[-1])["step"] == summary["steps"]
+    assert np.flatnonzero(open_run(out)["snapshot"].values)[-1] == summary["steps"]
 
 
 @pytest.mark.slow
@@ -151,7 +150,7 @@ def test_demo_runs_in_two_minutes_with_figures(tmp_path):
     start = time.perf_counter()
     assert main(["demo", "--out", str(tmp_path), "--quiet"]) == 0
     assert time.perf_counter() - start < 120
-    for name in ("profiles.png", "h_center.png", "h_map.png"):
+    for name in ("map_h.png", "dewetting.png", "profiles.png"):
         assert (tmp_path / name).exists()
 
 

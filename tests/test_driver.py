@@ -11,7 +11,7 @@ import pytest
 
 from filmflow.config import Config
 from filmflow.driver import Progress, RunError, StepControl, run
-from filmflow.io import RunWriter, list_snapshots, read_diagnostics, read_snapshot
+from filmflow.io import RunWriter, open_run, read_diagnostics, snapshots
 from filmflow.state import FilmState, StepResult
 
 
@@ -74,9 +74,10 @@ def test_reaches_end_time_exactly_with_growing_bounded_steps(tmp_path):
     # liquid is conserved: volume + cumulative outflow = initial volume
     total = d["volume"] + d["outflow_total"]
     np.testing.assert_allclose(total, total[0], rtol=1e-12)
-    steps = [read_snapshot(p)["step"] for p in list_snapshots(tmp_path)]
+    ds = open_run(tmp_path)
+    steps = np.flatnonzero(ds["snapshot"].values).tolist()
     assert steps == sorted(set(list(range(0, s.steps + 1, 7)) + [s.steps]))
-    assert read_snapshot(list_snapshots(tmp_path)[-1])["time"] == pytest.approx(1.0)
+    assert float(snapshots(ds)["time"][-1]) == pytest.approx(1.0)
     assert json.loads((tmp_path / "summary.json").read_text())["status"] == "completed"
 
 
@@ -110,26 +111,28 @@ def test_failures_keep_files_and_say_what_happened_when(tmp_path, kind, words):
         assert word in str(err.value)
     summary = err.value.summary
     assert summary.status == "failed" and summary.steps == 3
-    last = read_snapshot(list_snapshots(tmp_path)[-1])
-    assert last["step"] == 3 and last["time"] == pytest.approx(0.3)
-    assert np.isfinite(last["h"]).all()
+    ds = open_run(tmp_path)
+    assert np.flatnonzero(ds["snapshot"].values)[-1] == 3
+    last = snapshots(ds).isel(time=-1)
+    assert float(last["time"]) == pytest.approx(0.3)
+    assert np.isfinite(last["h"].values).all()
     assert len(read_diagnostics(tmp_path)["time"]) == 4
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk["status"] == "failed" and on_disk["message"] == str(err.value)
 
 
-def test_progress_bar_only_on_a_terminal():
-    class Terminal(io.StringIO):
-        def isatty(self):
-            return True
-
-    tty, pipe = Terminal(), io.StringIO()
-    run(ExponentialDecayDouble(config(end=0.01)), progress=True, stream=tty)
-    run(ExponentialDecayDouble(config(end=0.01)), progress=True, stream=pipe)
-    assert "t = 1.000e-02" in tty.getvalue() and "#" * 30 in tty.getvalue()
-    assert pipe.getvalue() == ""
-    bar = Progress(1e-6, 1.0, stream=tty)
-    assert bar.fraction(1e-3) == pytest.approx(0.5) and bar.fraction(2.0) == 1.0
+def test_progress_bar_is_linear_in_time_with_steps_and_elapsed_time_and_silent_when_off():
+    shown, quiet = io.StringIO(), io.StringIO()
+    run(ExponentialDecayDouble(config(end=0.01)), progress=True, stream=shown)
+    run(ExponentialDecayDouble(config(end=0.01)), progress=False, stream=quiet)
+    text = shown.getvalue()
+    assert "100%" in text and "t = 0.01 / 0.01 s" in text and "00:0" in text  # elapsed mm:ss
+    steps = int(text.rsplit("step ", 1)[1].split(",")[0])
+    assert steps > 1 and quiet.getvalue() == ""
+    bar = Progress(0.0, 2.0, stream=io.StringIO())
+    bar.update(0.5, 3, 0.1, 7)
+    assert bar._bar.format_dict["n"] / bar._bar.format_dict["total"] == 0.25  # linear, not log
+    bar.close()
 
 
 def test_step_control_is_validated():

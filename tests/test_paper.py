@@ -32,12 +32,20 @@ def test_a_completed_run_of_the_same_config_is_reused_and_another_is_not(tmp_pat
     cfg = paper.case_config(25e-6)
     out = tmp_path / "dp025"
     out.mkdir()
-    (out / "config.toml").write_text(cfg.to_toml())
-    (out / "summary.json").write_text(json.dumps({"status": "completed", "t_nuc": 0.1}))
-    assert paper.run_case(cfg, out) == {"status": "completed", "t_nuc": 0.1}
-    assert paper._completed(out, cfg.updated({"time": {"end": 1.0}})) is None
-    (out / "summary.json").write_text(json.dumps({"status": "failed"}))
-    assert paper._completed(out, cfg) is None
+    done = json.loads(json.dumps({"status": "completed", "t_nuc": 0.1, "config": cfg.to_dict()}))
+    (out / "summary.json").write_text(json.dumps(done))
+    assert paper.run_case(cfg, out) == {**done, "reused": True}
+    # another configuration is run afresh: here it fails at once (one fixed-point iteration,
+    # no smaller step allowed), which shows that it ran
+    other = cfg.updated({"solver": {"max_iterations": 1}, "time": {"dt_min": 1e-4}})
+    failed = paper.run_case(other, out)
+    assert failed["status"] == "failed" and "dt_min" in failed["message"] and not failed["reused"]
+
+
+def test_figure_sweep_names_the_cases_by_period():
+    sweep = paper.figure_sweep(paper.FIGURE_PERIODS[7])
+    assert [c.name for c in sweep.cases] == [paper.case_name(p) for p in paper.PERIODS]
+    assert all(c.config == paper.case_config(c.values["substrate.period"]) for c in sweep.cases)
 
 
 def test_case_names():

@@ -1,0 +1,82 @@
+"""The Python entry point: run a configuration and get its dataset back::
+
+    import filmflow
+    result = filmflow.run(filmflow.demos.dewetting(), out="dewet")
+    result.dataset.h.isel(time=-1).plot()
+
+:func:`run` builds the model, runs it with a :class:`filmflow.io.RunWriter` (into ``out``, or
+a temporary directory that is removed afterwards) and returns a :class:`RunResult`;
+:func:`open_run` opens a run directory on disk, finished or killed.
+"""
+
+import pathlib
+import tempfile
+from dataclasses import dataclass
+
+from .config import Config
+from .io import CHECKPOINT, check_output_dir, open_run
+
+
+@dataclass
+class RunResult:
+    """``dataset`` the run's xarray.Dataset (in memory); ``summary`` the summary.json dict;
+    ``final_state`` the last accepted :class:`filmflow.state.FilmState`; ``out`` the run
+    directory (None for a run kept in memory only)."""
+
+    dataset: object
+    summary: dict
+    final_state: object
+    out: pathlib.Path = None
+
+
+def _as_config(config):
+    if isinstance(config, Config):
+        return config
+    if isinstance(config, (str, pathlib.Path)):
+        return Config.from_toml(config)
+    if isinstance(config, dict):
+        return Config.from_dict(config)
+    raise ValueError(f"config must be a Config, a TOML path or a dict of sections, got {type(config).__name__}")
+
+
+def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoint_every=None):
+    """Run ``config`` (a Config, a TOML path or a dict of sections) and return a :class:`RunResult`.
+
+    ``out``: the run directory (None: a temporary one, removed once the dataset is in memory);
+    ``progress``: a tqdm progress bar; ``overwrite``: replace a run already in ``out``;
+    ``resume``: continue the killed run in ``out`` from its checkpoint (which must match
+    ``config`` and this version of filmflow); ``checkpoint_every``: accepted steps between
+    checkpoints (default ``output.every``). A run that fails raises
+    :class:`filmflow.driver.RunError` (its ``summary`` says what was done; files are kept).
+    Resolution warnings (:class:`filmflow.coupling.ResolutionWarning`) are shown, not hidden.
+    """
+    config = _as_config(config)
+    if out is None:
+        if resume:
+            raise ValueError("resume=True needs the run directory out=...")
+        with tempfile.TemporaryDirectory(prefix="filmflow-") as tmp:
+            result = run(config, tmp, progress=progress, checkpoint_every=checkpoint_every)
+        result.out = None
+        return result
+    out = pathlib.Path(out)
+    from .checkpoint import load_matching
+
+    checkpoint = load_matching(out / CHECKPOINT, config) if resume else None
+    if not resume:
+        check_output_dir(out, overwrite)
+    from .coupling import build_model  # FiPy: only once the input is known good
+    from .driver import run as drive
+    from .io import RunWriter
+
+    model = build_model(config)
+    resume_steps = checkpoint["steps"] if checkpoint is not None else None
+    extra = {k: v for k, v in (("checkpoint", checkpoint), ("checkpoint_every", checkpoint_every)) if v is not None}
+    with RunWriter(out, config, overwrite=overwrite, resume_steps=resume_steps) as writer:
+        summary = drive(model, writer, progress=progress, **extra)
+    import json
+
+    on_disk = json.loads((out / "summary.json").read_text())
+    return RunResult(open_run(out), on_disk, summary.final_state, out)
+
+
+__all__ = ["RunResult", "run", "open_run"]
