@@ -271,7 +271,9 @@ def run_sweep(sweep, out_dir, scheduler=None, workers=None, log=print):
             cluster.close()
     ordered = [rows[c.name] for c in sweep.cases]
     dataset = table_dataset(sweep, ordered)
-    dataset.to_netcdf(out_dir / "summary.nc", engine="h5netcdf")
+    part = out_dir / "summary.nc.part"
+    dataset.to_netcdf(part, engine="h5netcdf")
+    part.replace(out_dir / "summary.nc")
     return ordered, dataset
 
 

@@ -1,0 +1,153 @@
+"""The Python entry point (filmflow.run, open_run, Config.default, the demos), a run killed with
+SIGKILL that still opens, the figures and the movie of a run, and the version in every output."""
+
+import pathlib
+import re
+import signal
+import subprocess
+import sys
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+import filmflow
+from filmflow.cli import main
+from filmflow.config import CELLS_PER_EDGE, CELLS_PER_PROCESS_ZONE
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+
+# the real model in about a second: flat substrate, 8^2 quarter cells, 3 steps
+TINY = filmflow.Config.from_dict({
+    "elastomer": {"radius": 0.28e-3}, "load": {"force": 3.7e-4},
+    "domain": {"half_width": 80e-6, "cells": 16, "symmetry": "quarter"},
+    "time": {"end": 3e-4, "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": 1e-4},
+    "output": {"every": 2},
+})
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tiny") / "run"
+    return filmflow.run(TINY, out=out, progress=False)
+
+
+def test_run_in_three_lines_keeps_everything_in_memory(tmp_path, monkeypatch):
+    monkeypatch.setenv("TMPDIR", str(tmp_path))
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", None)
+    result = filmflow.run(TINY, progress=False)
+    ds, final = result.dataset, result.final_state
+    assert result.out is None and list(tmp_path.iterdir()) == []  # the temporary run folder is gone
+    assert result.summary["status"] == "completed" and result.summary["steps"] == 3
+    assert ds.sizes["time"] == 4 and float(ds["time"][-1]) == final.time == pytest.approx(3e-4)
+    np.testing.assert_array_equal(ds["h"].isel(time=-1).values.T, final.h)
+    np.testing.assert_array_equal(ds["p"].isel(time=-1).values.T, final.p)
+    assert filmflow.Config.from_toml_string(ds.attrs["config"]) == TINY
+
+
+def test_a_run_on_disk_opens_in_one_call_as_it_was_returned(tiny_run):
+    again = filmflow.open_run(tiny_run.out)
+    assert again.identical(tiny_run.dataset)
+    assert tiny_run.summary["dataset"] == "run.nc" and tiny_run.summary["snapshots"] == [0, 2, 3]
+    assert tiny_run.summary["filmflow_version"] == filmflow.__version__
+
+
+def test_config_entry_points(tmp_path):
+    assert filmflow.Config.default() == filmflow.Config()
+    path = tmp_path / "c.toml"
+    path.write_text(TINY.to_toml())
+    assert filmflow.api._as_config(path) == TINY and filmflow.api._as_config(TINY.to_dict()) == TINY
+    with pytest.raises(ValueError, match="config must be a Config"):
+        filmflow.run(42)
+    with pytest.raises(ValueError, match="resume=True needs"):
+        filmflow.run(TINY, resume=True)
+
+
+def test_demos_are_configs_and_the_dewetting_one_is_resolved():
+    assert filmflow.demos.squeeze() == filmflow.demo_config()
+    cfg = filmflow.demos.dewetting()
+    assert cfg.warnings() == []
+    dx = cfg.domain.dx
+    assert cfg.substrate.edge_width / dx >= CELLS_PER_EDGE
+    zone = cfg.elastomer.contact_modulus * cfg.wetting.precursor**2 / cfg.wetting.spreading_energy
+    assert zone / dx >= CELLS_PER_PROCESS_ZONE
+    assert cfg.hertz_peak_pressure == pytest.approx(145e3, rel=0.01)
+    assert not cfg.substrate.flat and cfg.defect.enabled and cfg.time.stop_at_edge
+    # pillars under the contact: more than one period across the contact radius
+    assert cfg.hertz_contact_radius > cfg.substrate.period
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        from filmflow.coupling import build_model
+
+        build_model(cfg)
+
+
+def test_resolution_warning_is_shown_not_hidden(tmp_path):
+    cfg = TINY.updated({"wetting": {"enabled": True, "precursor": 20e-9}, "time": {"end": 1e-4}})
+    from filmflow.coupling import ResolutionWarning
+
+    with pytest.warns(ResolutionWarning, match="contact-line zone"):
+        filmflow.run(cfg, out=tmp_path / "w", progress=False)
+
+
+def test_sigkill_leaves_a_run_that_opens_with_every_snapshot_written(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(TINY.updated({"time": {"end": 10.0}, "output": {"every": 1}}).to_toml())
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "filmflow.cli", "run", str(cfg), "--out", str(out), "--quiet"],
+                            cwd=ROOT)
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline:
+            if (out / "run.nc").exists() and filmflow.open_run(out)["snapshot"].values.sum() >= 4:
+                break
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == -signal.SIGKILL and not (out / "summary.json").exists()
+    ds = filmflow.open_run(out)
+    written = filmflow.snapshots(ds)
+    assert written.sizes["time"] >= 4 and np.isfinite(written["h"].values).all()
+    assert (np.diff(ds["time"].values) > 0).all() and ds["load"].values == pytest.approx(3.7e-4, rel=1e-6)
+
+
+def test_figures_and_movie_of_a_run_without_switching_the_backend(tiny_run, tmp_path):
+    import matplotlib
+
+    backend = matplotlib.get_backend()
+    from filmflow.plots import movie, plot_run
+
+    paths = plot_run(tiny_run.out)
+    assert [p.name for p in paths] == ["map_h.png", "map_p.png", "dewetting.png", "profiles.png"]
+    assert all(p.stat().st_size > 5000 for p in paths)
+    import imageio.v3 as iio
+
+    mp4 = movie(tiny_run.out)
+    assert mp4.suffix == ".mp4"
+    frames = iio.imread(mp4)
+    assert len(frames) == 3 and frames.shape[1:] == (480, 640, 3)  # one frame per snapshot
+    gif = movie(tiny_run.out, tmp_path / "m.gif")
+    assert len(iio.imread(gif)) == 3
+    assert matplotlib.get_backend() == backend
+
+
+def test_no_backend_switching_or_pyplot_in_the_packages():
+    for path in [*ROOT.glob("filmflow/*.py"), *ROOT.glob("elastic/*.py")]:
+        text = path.read_text()
+        assert not re.search(r"matplotlib\.use\(|import matplotlib\.pyplot|from matplotlib import pyplot", text), path
+
+
+def test_version_on_both_commands():
+    for command, module in (("filmflow", "filmflow.cli"), ("elastic", "elastic.cli")):
+        done = subprocess.run([sys.executable, "-m", module, "--version"], cwd=ROOT, capture_output=True, text=True,
+                              timeout=60)
+        assert done.returncode == 0 and re.fullmatch(rf"{command} \S+\n", done.stdout)
+    assert filmflow.__version__ in subprocess.run([sys.executable, "-m", "filmflow.cli", "--version"], cwd=ROOT,
+                                                  capture_output=True, text=True, timeout=60).stdout
+    with pytest.raises(SystemExit):
+        main(["--version"])
