@@ -12,26 +12,11 @@ from filmflow.cli import main
 from filmflow.config import Config
 from filmflow.sweep import load_sweep, make_sweep, table_dataset
 
-# the real model in ~1 s per case: flat substrate, 8^2 quarter cells, 2 steps; dt_min = dt_initial so
-# that a case with one fixed-point iteration fails at its first step
-BASE = """
-[elastomer]
-radius = 0.28e-3
-[load]
-force = 3.7e-4
-[domain]
-half_width = 80e-6
-cells = 16
-symmetry = "quarter"
-[time]
-end = 2e-4
-initial_gap = 0.3e-6
-dt_initial = 1e-4
-dt_min = 1e-4
-dt_max = 1e-4
-[output]
-every = 1
-"""
+from test_run_api import TINY
+
+# the real model in ~1 s per case (2 steps); dt_min = dt_initial so that a case with one
+# fixed-point iteration fails at its first step
+BASE = TINY.updated({"time": {"end": 2e-4, "dt_min": 1e-4}, "output": {"every": 1}}).to_toml()
 
 
 def write_sweep(tmp_path, body):
