@@ -9,6 +9,7 @@ a temporary directory that is removed afterwards) and returns a :class:`RunResul
 :func:`open_run` opens a run directory on disk, finished or killed.
 """
 
+import json
 import pathlib
 import tempfile
 from dataclasses import dataclass
@@ -62,6 +63,10 @@ def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoi
     from .checkpoint import load_matching
 
     checkpoint = load_matching(out / CHECKPOINT, config) if resume else None
+    if resume and (out / "summary.json").exists():
+        status = json.loads((out / "summary.json").read_text()).get("status")
+        if status == "completed":
+            raise ValueError(f"the run in {str(out)!r} has completed; there is nothing to resume")
     if not resume:
         check_output_dir(out, overwrite)
     from .coupling import build_model  # FiPy: only once the input is known good
@@ -73,8 +78,6 @@ def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoi
     extra = {k: v for k, v in (("checkpoint", checkpoint), ("checkpoint_every", checkpoint_every)) if v is not None}
     with RunWriter(out, config, overwrite=overwrite, resume_steps=resume_steps) as writer:
         summary = drive(model, writer, progress=progress, **extra)
-    import json
-
     on_disk = json.loads((out / "summary.json").read_text())
     return RunResult(open_run(out), on_disk, summary.final_state, out)
 

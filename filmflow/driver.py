@@ -43,7 +43,8 @@ class RunSummary:
     """How a run went. ``status`` "completed", "failed" or "interrupted"; ``steps`` accepted
     steps; ``rejected`` retried ones; ``iterations`` fixed-point iterations of all attempts;
     ``wall_time`` (s); ``final_state`` the last accepted state; ``rows`` the diagnostics rows
-    (the initial state first); ``snapshots`` the steps whose fields were written."""
+    (the initial state first); ``snapshots`` the steps whose fields were written;
+    ``resumed_after`` the accepted steps of the checkpoint the run was resumed from, if any."""
 
     status: str
     message: str
@@ -55,6 +56,7 @@ class RunSummary:
     rows: list = field(default_factory=list)
     snapshots: list = field(default_factory=list)
     dewetting: dict = None
+    resumed_after: int = None
 
     def to_dict(self):
         """The JSON-able part (no arrays); the dewetting keys (``t_nuc``, ``t_edge``,
@@ -112,7 +114,8 @@ def _finite(state):
     return all(np.isfinite(a).all() for a in (state.h, state.p, state.w, state.q)) and math.isfinite(state.apex)
 
 
-def run(model, writer=None, progress=False, control=StepControl(), stream=None):
+def run(model, writer=None, progress=False, control=StepControl(), stream=None, checkpoint=None,
+        checkpoint_every=None):
     """Advance ``model`` from ``model.initial_state()`` to ``model.config.time.end``.
 
     ``writer``: an object with ``set_geometry(grid, topography)``, ``write_step(row)``,
@@ -120,6 +123,10 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
     :class:`filmflow.io.RunWriter`), or None. Snapshots: the initial state (index 0), every
     ``output.every`` accepted steps, and the final (or last good) state. ``progress``: draw a
     progress bar (:class:`Progress`) on ``stream`` (default stderr).
+    Checkpoints (:mod:`filmflow.checkpoint`, through ``writer.write_checkpoint``): every
+    ``checkpoint_every`` accepted steps (default ``output.every``) and on KeyboardInterrupt
+    (SIGINT, and SIGTERM in the command line). ``checkpoint``: a loaded checkpoint to continue
+    from instead of the initial state (the writer then already holds its rows).
     Returns a :class:`RunSummary`; raises :class:`RunError` (carrying the summary) on failure.
     """
     cfg = model.config
@@ -127,6 +134,19 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
     t_wall = _time.perf_counter()
     summary = RunSummary("running", "", 0, 0, 0, 0.0)
     written = set()
+    every = cfg.output.every if checkpoint_every is None else checkpoint_every
+    if not (isinstance(every, int) and every >= 1):
+        raise ValueError(f"checkpoint_every must be an integer >= 1, got {checkpoint_every!r}")
+
+    def save_checkpoint():
+        if writer is None or not hasattr(writer, "write_checkpoint"):
+            return
+        from . import __version__
+
+        writer.write_checkpoint(dict(
+            state=summary.final_state, controller={"dt": dt}, steps=summary.steps, rejected=summary.rejected,
+            iterations=summary.iterations, outflow=outflow, rows=summary.rows, snapshots=summary.snapshots,
+            config=cfg, version=__version__))
 
     def snapshot(state, index):
         if writer is not None and index not in written:
@@ -148,13 +168,21 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
         return summary
 
     bar = Progress(0.0, T.end, stream=stream, enabled=progress)
-    state = model.initial_state()
+    if checkpoint is not None:
+        state = checkpoint["state"]
+        summary.steps, summary.rejected = checkpoint["steps"], checkpoint["rejected"]
+        summary.iterations, outflow = checkpoint["iterations"], checkpoint["outflow"]
+        summary.rows, summary.snapshots = list(checkpoint["rows"]), list(checkpoint["snapshots"])
+        summary.resumed_after = summary.steps
+        written.update(summary.snapshots)
+    else:
+        state = model.initial_state()
+        outflow = 0.0
     if not _finite(state):
         raise RunError(finish("failed", "the initial state has non-finite values").message, summary)
     summary.final_state = state
     if writer is not None:
         writer.set_geometry(model.grid, model.topography)
-    outflow = 0.0
 
     def record(state, result):
         row = model_diagnostics(model, state, result, outflow)
@@ -162,9 +190,12 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
         if writer is not None:
             writer.write_step(row)
 
-    record(state, None)
-    snapshot(state, 0)
-    dt = T.dt_initial
+    if checkpoint is None:
+        record(state, None)
+        snapshot(state, 0)
+        dt = T.dt_initial
+    else:
+        dt = checkpoint["controller"]["dt"]
     max_good = control.grow_below * cfg.solver.max_iterations
     try:
         while T.end - state.time > 1e-12 * T.end:
@@ -205,10 +236,13 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None):
                 snapshot(state, summary.steps)
             bar.update(state.time, summary.steps, dt_try, result.iterations)
             dt = min(dt_try * control.grow, T.dt_max) if result.iterations <= max_good else dt_try
+            if summary.steps % every == 0:
+                save_checkpoint()
             if T.stop_at_edge and cfg.wetting.enabled and edge_time(summary.rows[-1:]) is not None:
                 return finish("completed", f"the dry spot reached the contact edge at t = {state.time:.6g} s "
                                            f"after {summary.steps} steps ({summary.rejected} rejected)")
     except KeyboardInterrupt:
+        save_checkpoint()
         finish("interrupted", f"interrupted at t = {state.time:.6g} s after {summary.steps} steps")
         raise
     return finish("completed", f"reached t = {state.time:.6g} s in {summary.steps} steps "
