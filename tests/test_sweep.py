@@ -3,6 +3,7 @@
 processes running 4 cases of the real model, one made to fail, then re-run (finished cases reused)."""
 
 import csv
+import signal
 import json
 
 import numpy as np
@@ -12,11 +13,12 @@ from filmflow.cli import main
 from filmflow.config import Config
 from filmflow.sweep import load_sweep, make_sweep, table_dataset
 
+from test_resume import assert_same_run, killed_run
 from test_run_api import TINY
 
-# the real model in ~1 s per case (2 steps); dt_min = dt_initial so that a case with one
-# fixed-point iteration fails at its first step
-BASE = TINY.updated({"time": {"end": 2e-4, "dt_min": 1e-4}, "output": {"every": 1}}).to_toml()
+# the real model in ~2 s per case (6 steps, a checkpoint after each); dt_min = dt_initial so that
+# a case with one fixed-point iteration fails at its first step
+BASE = TINY.updated({"time": {"end": 6e-4, "dt_min": 1e-4}, "output": {"every": 1}}).to_toml()
 
 
 def write_sweep(tmp_path, body):
@@ -68,7 +70,7 @@ def test_table_dataset_has_the_swept_keys_as_dimensions():
     assert np.isnan(ds["t_edge"]).all() and ds["t_nuc"].attrs["units"] == "s"
 
 
-def test_four_cases_on_a_local_cluster_one_failing_then_rerun(tmp_path, capsys):
+def test_four_cases_on_a_local_cluster_one_failing_then_rerun_with_one_killed(tmp_path, capsys):
     path = write_sweep(tmp_path, 'mode = "zip"\n[sweep]\n"load.force" = [3.7e-4, 3.4e-4, 3.1e-4, 2.8e-4]\n'
                                  '"solver.max_iterations" = [60, 60, 1, 60]\n')
     out = tmp_path / "out"
@@ -83,7 +85,7 @@ def test_four_cases_on_a_local_cluster_one_failing_then_rerun(tmp_path, capsys):
         summary = json.loads((out / r["case"] / "summary.json").read_text())
         assert summary["config"]["load"]["force"] == float(r["load.force"])
         if r["status"] == "completed":
-            assert summary["steps"] == 2 and float(r["wall_time"]) > 0
+            assert summary["steps"] == 6 and float(r["wall_time"]) > 0
     import xarray as xr
 
     with xr.open_dataset(out / "summary.nc", engine="h5netcdf") as f:
@@ -91,10 +93,24 @@ def test_four_cases_on_a_local_cluster_one_failing_then_rerun(tmp_path, capsys):
     assert table.sizes["case"] == 4 and list(table["status"].values) == [r["status"] for r in rows]
     first = (out / rows[0]["case"] / "run.nc").stat().st_mtime_ns
 
-    # re-run: the finished cases are reused (their files untouched), the failed one is tried again
+    # case 3 killed (SIGKILL) after 2 of its steps: its run as the first sweep left it is the reference
+    killed = out / rows[3]["case"]
+    killed.rename(tmp_path / "reference")
+    (tmp_path / "case3.toml").write_text(json_config(tmp_path / "reference"))
+    assert killed_run(tmp_path / "case3.toml", killed, min_steps=2) == -signal.SIGKILL
+    assert not (killed / "summary.json").exists()
+
+    # re-run: finished cases reused (files untouched), the failed one tried again, the killed one resumed
     assert main(["sweep", str(path), "--out", str(out), "--workers", "2"]) == 1
     with open(out / "summary.csv") as f:
         again = list(csv.DictReader(f))
-    assert [r["reused"] for r in again] == ["True", "True", "False", "True"]
+    assert [r["reused"] for r in again] == ["True", "True", "False", "False"]
     assert [r["status"] for r in again] == [r["status"] for r in rows]
     assert (out / rows[0]["case"] / "run.nc").stat().st_mtime_ns == first
+    assert json.loads((killed / "summary.json").read_text())["resumed_after"] >= 2
+    assert_same_run(tmp_path / "reference", killed)
+
+
+def json_config(run_dir):
+    """The configuration of a run folder as TOML (from its summary.json)."""
+    return Config.from_dict(json.loads((run_dir / "summary.json").read_text())["config"]).to_toml()
