@@ -23,5 +23,17 @@ from .config import Config, demo_config, load_config
 from .io import snapshots, unfold
 from .state import FilmState, StepResult
 
-__all__ = ["Config", "load_config", "demo_config", "FilmState", "StepResult", "run", "open_run", "RunResult",
-           "demos", "unfold", "snapshots", "__version__"]
+__all__ = [
+    "Config",
+    "FilmState",
+    "RunResult",
+    "StepResult",
+    "__version__",
+    "demo_config",
+    "demos",
+    "load_config",
+    "open_run",
+    "run",
+    "snapshots",
+    "unfold",
+]

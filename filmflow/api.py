@@ -82,4 +82,4 @@ def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoi
     return RunResult(open_run(out), on_disk, summary.final_state, out)
 
 
-__all__ = ["RunResult", "run", "open_run"]
+__all__ = ["RunResult", "open_run", "run"]

@@ -143,10 +143,10 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None, 
             return
         from . import __version__
 
-        writer.write_checkpoint(dict(
-            state=summary.final_state, controller={"dt": dt}, steps=summary.steps, rejected=summary.rejected,
-            iterations=summary.iterations, outflow=outflow, rows=summary.rows, snapshots=summary.snapshots,
-            config=cfg, version=__version__))
+        writer.write_checkpoint({
+            "state": summary.final_state, "controller": {"dt": dt}, "steps": summary.steps,
+            "rejected": summary.rejected, "iterations": summary.iterations, "outflow": outflow,
+            "rows": summary.rows, "snapshots": summary.snapshots, "config": cfg, "version": __version__})
 
     def snapshot(state, index):
         if writer is not None and index not in written:

@@ -22,7 +22,13 @@ from types import SimpleNamespace
 import numpy as np
 
 from .config import Config
-from .diagnostics import ANISOTROPY_LEVELS, axis_profile, diagonal_profile, dry_threshold, spot_mask
+from .diagnostics import (
+    ANISOTROPY_LEVELS,
+    axis_profile,
+    diagonal_profile,
+    dry_threshold,
+    spot_mask,
+)
 from .io import open_run, snapshots
 
 UM = 1e6

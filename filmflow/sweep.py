@@ -158,7 +158,7 @@ def run_case(config, out_dir):
         return {**result.summary, "reused": False}
     except RunError as err:
         return {**err.summary.to_dict(), "status": "failed", "message": str(err), "reused": False}
-    except Exception as err:  # a failing case never stops the sweep: its row says why
+    except Exception as err:  # noqa: BLE001  (a failing case never stops the sweep: its row says why)
         return {"status": "failed", "message": f"{type(err).__name__}: {err}", "reused": False,
                 "wall_time": _time.perf_counter() - start}
 
@@ -211,8 +211,8 @@ def table_dataset(sweep, rows):
             at = tuple(index[k][repr(row[k])] for k in dims)
             for name in numeric:
                 data[name][at] = number(row[name])
-            for name in text:
-                text[name][at] = row[name]
+            for name, values in text.items():
+                values[at] = row[name]
         coords = {k: sweep.axes[k] for k in dims}
     else:
         dims = ["case"]
@@ -260,7 +260,7 @@ def run_sweep(sweep, out_dir, scheduler=None, workers=None, log=print):
             case = futures[future]
             try:
                 summary = future.result()
-            except Exception as err:  # the worker died (killed, out of memory)
+            except Exception as err:  # noqa: BLE001  (the worker died: killed, out of memory)
                 summary = {"status": "failed", "message": f"the worker running it was lost: {type(err).__name__}: {err}"}
             rows[case.name] = _row(case, summary)
             log(_line(rows[case.name]))

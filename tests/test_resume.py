@@ -11,12 +11,12 @@ import time
 
 import numpy as np
 import pytest
+from test_run_api import TINY
 
 import filmflow
 from filmflow import checkpoint as ckpt
 from filmflow.cli import main
 from filmflow.diagnostics import COLUMNS
-from test_run_api import TINY
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 

@@ -145,9 +145,38 @@ def test_no_backend_switching_or_pyplot_in_the_packages():
 def test_version_on_both_commands():
     for command, module in (("filmflow", "filmflow.cli"), ("elastic", "elastic.cli")):
         done = subprocess.run([sys.executable, "-m", module, "--version"], cwd=ROOT, capture_output=True, text=True,
-                              timeout=60)
+                              timeout=60, check=False)
         assert done.returncode == 0 and re.fullmatch(rf"{command} \S+\n", done.stdout)
     assert filmflow.__version__ in subprocess.run([sys.executable, "-m", "filmflow.cli", "--version"], cwd=ROOT,
-                                                  capture_output=True, text=True, timeout=60).stdout
+                                                  capture_output=True, text=True, timeout=60, check=False).stdout
     with pytest.raises(SystemExit):
         main(["--version"])
+
+
+def test_paper_figures_from_run_folders(tiny_run, tmp_path):
+    import shutil
+
+    from filmflow.plots import FIGURES
+
+    shutil.copytree(tiny_run.out, tmp_path / "dp025")
+    for number, figure in FIGURES.items():
+        options = {"levels": (5, 10)} if number == 5 else {}
+        (path,) = figure(tmp_path, ["dp025"], **options)
+        assert path.name == f"figure{number}.png" and path.stat().st_size > 5000
+
+
+@pytest.mark.slow
+def test_dewetting_demo_grows_a_dry_spot_on_the_pillars_in_two_minutes(tmp_path):
+    start = time.perf_counter()
+    assert main(["demo", "--case", "dewetting", "--out", str(tmp_path), "--quiet"]) == 0
+    assert time.perf_counter() - start < 120
+    ds = filmflow.open_run(tmp_path)
+    summary = (tmp_path / "summary.json").read_text()
+    assert '"status": "completed"' in summary and "contact edge" in summary
+    spot = ds["A_spot"].values
+    nucleated = np.flatnonzero(spot > 0)[0]
+    # it nucleates after the start, grows, and ends as large as the contact spot
+    assert nucleated > 0 and spot[-1] > 5 * spot[nucleated]
+    assert max(ds["r_cl_axis"].values[-1], ds["r_cl_diagonal"].values[-1]) >= ds["contact_radius"].values[-1]
+    for name in ("map_h.png", "dewetting.png", "profiles.png"):
+        assert (tmp_path / name).exists()

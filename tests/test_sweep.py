@@ -1,20 +1,20 @@
 """Sweeps: the sweep file (product and zip of dotted keys, errors before any work), the table
 (CSV and a Dataset with the swept keys as dimensions), and a real Dask LocalCluster of 2 worker
-processes running 4 cases of the real model, one made to fail, then re-run (finished cases reused)."""
+processes running 4 cases of the real model, one made to fail, then re-run with finished cases
+reused and a killed one resumed."""
 
 import csv
-import signal
 import json
+import signal
 
 import numpy as np
 import pytest
+from test_resume import assert_same_run, killed_run
+from test_run_api import TINY
 
 from filmflow.cli import main
 from filmflow.config import Config
 from filmflow.sweep import load_sweep, make_sweep, table_dataset
-
-from test_resume import assert_same_run, killed_run
-from test_run_api import TINY
 
 # the real model in ~2 s per case (6 steps, a checkpoint after each); dt_min = dt_initial so that
 # a case with one fixed-point iteration fails at its first step
