@@ -2,7 +2,7 @@
 
 Figures are drawn on ``matplotlib.figure.Figure`` objects with their own Agg canvas and saved
 as PNG: no backend is switched and pyplot's state is never touched, so inline plots in a
-notebook keep working. Lengths on the axes in um, times in s, pressures in kPa; quarter-domain
+notebook keep working. Lengths on the axes in µm, times in s, pressures in kPa; quarter-domain
 runs are mirrored onto the full square.
 
 - :func:`plot_run`: ``map_h.png``, ``map_p.png`` (the fields at one time with the dry spot
@@ -43,9 +43,11 @@ def new_figure(width, height):
 
 def _save(fig, path, tight=True):
     """Write ``fig`` to ``path`` (PNG); returns ``[path]``."""
+    from . import __version__
+
     if tight:
         fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, metadata={"Software": f"filmflow {__version__}"})
     return [path]
 
 
@@ -96,15 +98,15 @@ def _map(ds, k, name, path, config):
     if name == "h":
         from matplotlib.colors import LogNorm
 
-        values, norm, label, cmap = frame["h"].values * UM, LogNorm(), "h (um)", "viridis"
+        values, norm, label, cmap = frame["h"].values * UM, LogNorm(), "h (µm)", "viridis"
     else:
         values, norm, label, cmap = frame["p"].values / 1e3, None, "$p_f$ (kPa)", "magma"
     mesh = ax.pcolormesh(frame["x"] * UM, frame["y"] * UM, values, shading="auto", cmap=cmap, norm=norm)
     fig.colorbar(mesh, ax=ax, label=label)
     _overlay(ax, frame, config, float(frame["contact_radius"]))
     ax.set_aspect("equal")
-    ax.set_xlabel("x (um)")
-    ax.set_ylabel("y (um)")
+    ax.set_xlabel("x (µm)")
+    ax.set_ylabel("y (µm)")
     readable_ticks(ax)
     ax.set_title(f"t = {float(frame['time']):.3g} s; dry spot red, contact edge dashed", fontsize=9)
     return _save(fig, path)
@@ -141,11 +143,11 @@ def plot_run(run_dir, time=None, count=4):
     ax_r.plot(t, ds["r_cl_axis"].values * UM, "-", label="$r_{cl}$ along the axis y = 0")
     ax_r.plot(t, ds["r_cl_diagonal"].values * UM, "--", label="$r_{cl}$ along the diagonal y = x")
     ax_r.plot(t, ds["contact_radius"].values * UM, ":", color="0.4", label="contact-spot radius")
-    ax_r.set_ylabel("radius (um)")
+    ax_r.set_ylabel("radius (µm)")
     ax_r.legend(fontsize=7)
     ax_a.plot(t, ds["A_spot"].values * UM**2, "-", label="$A_{spot}$ (grown from the origin)")
     ax_a.plot(t, ds["A_dry"].values * UM**2, ":", label="$A_{dry}$ (all dry base plane)")
-    ax_a.set_ylabel("area (um$^2$)")
+    ax_a.set_ylabel("area (µm$^2$)")
     ax_a.legend(fontsize=7)
     for ax in (ax_r, ax_a):
         ax.set_xlabel("t (s)")
@@ -168,9 +170,9 @@ def plot_run(run_dir, time=None, count=4):
             ax.fill_between(r * UM, 0, 1, where=z > 0.5 * z.max(), color="0.88", transform=ax.get_xaxis_transform())
         readable_ticks(ax)
     ax_x.set_yscale("log")
-    ax_x.set_ylabel("h (um)")
-    ax_x.set_xlabel("distance along y = 0 (um)")
-    ax_d.set_xlabel("distance along y = x (um)")
+    ax_x.set_ylabel("h (µm)")
+    ax_x.set_xlabel("distance along y = 0 (µm)")
+    ax_d.set_xlabel("distance along y = x (µm)")
     ax_x.legend(fontsize=7)
     written += _save(fig, run_dir / "profiles.png")
     return written
@@ -191,11 +193,11 @@ def _frames(ds, config):
         ax = fig.add_subplot()
         mesh = ax.pcolormesh(frame["x"] * UM, frame["y"] * UM, frame["h"].values * UM, shading="auto",
                              cmap="viridis", norm=norm)
-        fig.colorbar(mesh, ax=ax, label="h (um)")
+        fig.colorbar(mesh, ax=ax, label="h (µm)")
         _overlay(ax, frame, config, float(frame["contact_radius"]))
         ax.set_aspect("equal")
-        ax.set_xlabel("x (um)")
-        ax.set_ylabel("y (um)")
+        ax.set_xlabel("x (µm)")
+        ax.set_ylabel("y (µm)")
         readable_ticks(ax)
         ax.set_title(f"t = {float(frame['time']):.4f} s", family="monospace")
         fig.tight_layout()
@@ -230,7 +232,7 @@ def movie(run_dir, out=None, fps=8):
 # ---------------------------------------------------------------------- the paper's figures
 
 def _label(name):
-    return "flat" if name == "flat" else f"$d_p$ = {int(name[2:])} um"
+    return "flat" if name == "flat" else f"$d_p$ = {int(name[2:])} µm"
 
 
 def _snapshot_at_radius(run_dir, radius):
@@ -294,9 +296,9 @@ def figure7(out_dir, names):
         ax_b.plot(t[keep], np.sqrt(ds["A_spot"].values[keep]) * UM, "-", color=colour, label=_label(name))
         ax_b.plot(t[keep], np.sqrt(ds["A_dry"].values[keep]) * UM, ":", color=colour, lw=0.8)
     ax_a.set_xlabel("$t - t_{nuc}$ (s)")
-    ax_a.set_ylabel("$r_{cl}$ (um): axis solid, diagonal dashed")
+    ax_a.set_ylabel("$r_{cl}$ (µm): axis solid, diagonal dashed")
     ax_b.set_xlabel("$t - t_{nuc}$ (s)")
-    ax_b.set_ylabel(r"$\sqrt{A}$ (um): spot from the defect solid, all dry dotted")
+    ax_b.set_ylabel(r"$\sqrt{A}$ (µm): spot from the defect solid, all dry dotted")
     ax_b.legend(fontsize=8)
     for ax in (ax_a, ax_b):
         readable_ticks(ax)
@@ -328,9 +330,9 @@ def figure8(out_dir, names):
         ax_h.plot(x, s["h"].values[j] * UM, label=f"{_label(name)}, t = {float(s['time']):.2g} s", color=f"C{i}")
         ax_p.plot(x, s["p"].values[j] / 1e3, color=f"C{i}")
     ax_h.set_yscale("log")
-    ax_h.set_ylabel("h(x, 0) (um)")
+    ax_h.set_ylabel("h(x, 0) (µm)")
     ax_p.set_ylabel("$p_f$(x, 0) (kPa)")
-    ax_p.set_xlabel("x (um)")
+    ax_p.set_xlabel("x (µm)")
     ax_h.legend(fontsize=7)
     readable_ticks(ax_p)
     return _save(fig, out_dir / "figure8.png")
