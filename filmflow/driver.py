@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .diagnostics import dewetting_summary, edge_time, model_diagnostics
+from .io import deferred_signals
 
 
 @dataclass(frozen=True)
@@ -210,37 +211,41 @@ def run(model, writer=None, progress=False, control=StepControl(), stream=None, 
             except Exception as err:
                 msg = f"the step {where} raised {type(err).__name__}: {err}"
                 raise RunError(finish("failed", msg).message, summary) from err
-            summary.iterations += int(result.iterations)
-            ok = result.converged and _finite(result.state)
-            if not ok:
-                summary.rejected += 1
-                reason = result.message or ("non-finite values in the new state" if result.converged
-                                            else f"no convergence in {result.iterations} iterations "
-                                                 f"(residual {result.residual:.3g})")
-                dt = dt_try * control.shrink
-                if dt < T.dt_min:
-                    msg = (f"step size fell below time.dt_min = {T.dt_min:g} s {where}; "
-                           f"last failure: {reason}")
+            # the bookkeeping of an attempt as one block for a signal: a Ctrl-C or SIGTERM half-way
+            # would leave the state, the counters, the step size, the rows and the files out of
+            # step, and so the checkpoint written then
+            with deferred_signals():
+                summary.iterations += int(result.iterations)
+                ok = result.converged and _finite(result.state)
+                if not ok:
+                    summary.rejected += 1
+                    reason = result.message or ("non-finite values in the new state" if result.converged
+                                                else f"no convergence in {result.iterations} iterations "
+                                                     f"(residual {result.residual:.3g})")
+                    dt = dt_try * control.shrink
+                    if dt < T.dt_min:
+                        msg = (f"step size fell below time.dt_min = {T.dt_min:g} s {where}; "
+                               f"last failure: {reason}")
+                        raise RunError(finish("failed", msg).message, summary)
+                    continue
+                new = result.state
+                if not math.isclose(new.time, state.time + dt_try, rel_tol=1e-9, abs_tol=1e-12 * dt_try):
+                    msg = f"the step {where} returned time {new.time!r} instead of {state.time + dt_try!r}"
                     raise RunError(finish("failed", msg).message, summary)
-                continue
-            new = result.state
-            if not math.isclose(new.time, state.time + dt_try, rel_tol=1e-9, abs_tol=1e-12 * dt_try):
-                msg = f"the step {where} returned time {new.time!r} instead of {state.time + dt_try!r}"
-                raise RunError(finish("failed", msg).message, summary)
-            state = new
-            summary.steps += 1
-            summary.final_state = state
-            outflow += float(result.outflow)
-            record(state, result)
-            if summary.steps % cfg.output.every == 0:
-                snapshot(state, summary.steps)
-            bar.update(state.time, summary.steps, dt_try, result.iterations)
-            dt = min(dt_try * control.grow, T.dt_max) if result.iterations <= max_good else dt_try
-            if summary.steps % every == 0:
-                save_checkpoint()
-            if T.stop_at_edge and cfg.wetting.enabled and edge_time(summary.rows[-1:]) is not None:
-                return finish("completed", f"the dry spot reached the contact edge at t = {state.time:.6g} s "
-                                           f"after {summary.steps} steps ({summary.rejected} rejected)")
+                state = new
+                summary.steps += 1
+                summary.final_state = state
+                outflow += float(result.outflow)
+                record(state, result)
+                if summary.steps % cfg.output.every == 0:
+                    snapshot(state, summary.steps)
+                bar.update(state.time, summary.steps, dt_try, result.iterations)
+                dt = min(dt_try * control.grow, T.dt_max) if result.iterations <= max_good else dt_try
+                if summary.steps % every == 0:
+                    save_checkpoint()
+                if T.stop_at_edge and cfg.wetting.enabled and edge_time(summary.rows[-1:]) is not None:
+                    return finish("completed", f"the dry spot reached the contact edge at t = {state.time:.6g} s "
+                                               f"after {summary.steps} steps ({summary.rejected} rejected)")
     except KeyboardInterrupt:
         save_checkpoint()
         finish("interrupted", f"interrupted at t = {state.time:.6g} s after {summary.steps} steps")
