@@ -299,7 +299,8 @@ def figure7(out_dir, names):
     ax_a.set_ylabel("$r_{cl}$ (µm): axis solid, diagonal dashed")
     ax_b.set_xlabel("$t - t_{nuc}$ (s)")
     ax_b.set_ylabel(r"$\sqrt{A}$ (µm): spot from the defect solid, all dry dotted")
-    ax_b.legend(fontsize=8)
+    if ax_b.lines:
+        ax_b.legend(fontsize=8)
     for ax in (ax_a, ax_b):
         readable_ticks(ax)
     return _save(fig, out_dir / "figure7.png")

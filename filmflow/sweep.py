@@ -17,7 +17,7 @@ cases already completed (same configuration) and resumes killed ones from their 
 ``DIR/summary.csv`` gets one row per case: the case folder, every swept key, ``status``
 (``completed``, ``failed``, ``interrupted``), the failure's message, ``t_nuc``, ``t_edge`` (s),
 the anisotropy ``r_cl_axis / r_cl_diagonal`` at each level (``anisotropy_20``, ...), the
-steps and the wall time (s); ``DIR/summary.nc`` the same table as an xarray Dataset with the
+steps, the wall time (s), whether the run was reused and the filmflow version that made it; ``DIR/summary.nc`` the same table as an xarray Dataset with the
 swept keys as dimensions (product mode) or along ``case`` (zip mode).
 """
 
@@ -173,6 +173,8 @@ def _row(case, summary):
     row["steps"] = summary.get("steps")
     row["wall_time"] = summary.get("wall_time")
     row["reused"] = bool(summary.get("reused", False))
+    # a reused case may come from an older filmflow
+    row["filmflow_version"] = summary.get("filmflow_version", "")
     return row
 
 
@@ -206,7 +208,7 @@ def table_dataset(sweep, rows):
         shape = [len(sweep.axes[k]) for k in dims]
         index = {k: {repr(v): i for i, v in enumerate(sweep.axes[k])} for k in dims}
         data = {name: np.full(shape, np.nan) for name in numeric}
-        text = {name: np.full(shape, "", dtype=object) for name in ("case", "status", "message")}
+        text = {name: np.full(shape, "", dtype=object) for name in ("case", "status", "message", "filmflow_version")}
         for row in rows:
             at = tuple(index[k][repr(row[k])] for k in dims)
             for name in numeric:
@@ -217,7 +219,8 @@ def table_dataset(sweep, rows):
     else:
         dims = ["case"]
         data = {name: np.array([number(r[name]) for r in rows]) for name in numeric}
-        text = {name: np.array([r[name] for r in rows], dtype=object) for name in ("status", "message")}
+        text = {name: np.array([r[name] for r in rows], dtype=object)
+                for name in ("status", "message", "filmflow_version")}
         coords = {"case": [r["case"] for r in rows], **{k: ("case", [r[k] for r in rows]) for k in sweep.keys}}
     ds = xr.Dataset({name: (dims, a, {"units": units[name]}) for name, a in data.items()}, coords=coords)
     for name, a in text.items():

@@ -63,7 +63,7 @@ def test_table_dataset_has_the_swept_keys_as_dimensions():
     sweep = make_sweep(Config(), {"load.force": [1e-3, 2e-3], "substrate.seed": [0, 1, 2]})
     rows = [{"case": c.name, **c.values, "status": "completed", "message": "", "t_nuc": 0.1 * i, "t_edge": None,
              **{f"anisotropy_{lv}": None for lv in (20, 40, 60, 80, 100)}, "steps": i, "wall_time": 1.0,
-             "reused": False} for i, c in enumerate(sweep.cases)]
+             "reused": False, "filmflow_version": "0.1.0"} for i, c in enumerate(sweep.cases)]
     ds = table_dataset(sweep, rows)
     assert ds["t_nuc"].dims == ("load.force", "substrate.seed") and ds["t_nuc"].shape == (2, 3)
     assert float(ds["t_nuc"].sel({"load.force": 2e-3, "substrate.seed": 1})) == pytest.approx(0.4)
@@ -81,6 +81,9 @@ def test_four_cases_on_a_local_cluster_one_failing_then_rerun_with_one_killed(tm
         rows = list(csv.DictReader(f))
     assert [r["status"] for r in rows] == ["completed", "completed", "failed", "completed"]
     assert "dt_min" in rows[2]["message"] and rows[2]["load.force"] == "0.00031"
+    from filmflow import __version__
+
+    assert [r["filmflow_version"] for r in rows if r["status"] == "completed"] == [__version__] * 3
     for r in rows:
         summary = json.loads((out / r["case"] / "summary.json").read_text())
         assert summary["config"]["load"]["force"] == float(r["load.force"])
