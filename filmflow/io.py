@@ -252,17 +252,23 @@ def _dataset_path(run_dir):
 _READ_ATTEMPTS = 5
 
 
-def open_run(run_dir, full_plane=False):
+def open_run(run_dir, full_plane=False, lazy=False):
     """The run in ``run_dir`` (a directory or its run.nc) as an ``xarray.Dataset``, finished,
     failed, killed or still running. ``full_plane``: mirror a quarter-domain run onto the
-    full square (:func:`unfold`). The dataset is loaded into memory, the file closed; a file
-    caught in the middle of an append (the run is still going) is read again, up to 5 times."""
+    full square (:func:`unfold`). By default the dataset is loaded into memory and the file
+    closed (a file caught in the middle of an append, the run still going, is read again, up
+    to 5 times); ``lazy``: a dask-backed dataset in the stored chunks (one time of a field),
+    read on demand (for runs larger than memory; the file stays open until ``ds.close()``)."""
     import xarray as xr
 
     path = _dataset_path(run_dir)
+    options = {"engine": "h5netcdf", "lock": False, "driver_kwds": {"locking": False}}
+    if lazy:
+        ds = xr.open_dataset(path, chunks={}, **options)  # the stored chunks: one time per field chunk
+        return unfold(ds) if full_plane else ds
     for attempt in range(_READ_ATTEMPTS):
         try:
-            with xr.open_dataset(path, engine="h5netcdf", lock=False, driver_kwds={"locking": False}) as ds:
+            with xr.open_dataset(path, **options) as ds:
                 ds = ds.load()
             break
         except (OSError, RuntimeError, KeyError, ValueError) as err:

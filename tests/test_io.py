@@ -100,6 +100,18 @@ def test_snapshots_round_trip_exactly_and_are_nan_between(tmp_path):
     assert float(snap["apex"][0]) == -3e-5
 
 
+def test_lazy_open_reads_the_same_values_on_demand(tmp_path):
+    with writer(tmp_path) as w:
+        for k in range(3):
+            w.write_step(row(float(k)))
+            w.write_snapshot(fields(seed=k), k)
+    eager = open_run(tmp_path, full_plane=True)
+    lazy = open_run(tmp_path, full_plane=True, lazy=True)
+    assert lazy["h"].chunks is not None  # dask: nothing read yet
+    assert lazy.load().identical(eager)
+    lazy.close()
+
+
 def test_snapshot_needs_its_diagnostics_row(tmp_path):
     with writer(tmp_path) as w, pytest.raises(ValueError, match="no diagnostics row"):
         w.write_snapshot(fields(), 0)
