@@ -1,7 +1,7 @@
 """Sweeps: the sweep file (product and zip of dotted keys, errors before any work), the table
 (CSV and a Dataset with the swept keys as dimensions), and a real Dask LocalCluster of 2 worker
-processes running 4 cases of the real model, one made to fail, then re-run with finished cases
-reused and a killed one resumed."""
+processes running 4 cases of the real model, one made to fail, then re-run on a running scheduler
+given by address, with finished cases reused and a killed one resumed."""
 
 import csv
 import json
@@ -103,8 +103,12 @@ def test_four_cases_on_a_local_cluster_one_failing_then_rerun_with_one_killed(tm
     assert killed_run(tmp_path / "case3.toml", killed, min_steps=2) == -signal.SIGKILL
     assert not (killed / "summary.json").exists()
 
-    # re-run: finished cases reused (files untouched), the failed one tried again, the killed one resumed
-    assert main(["sweep", str(path), "--out", str(out), "--workers", "2"]) == 1
+    # re-run on a scheduler already running (as dask-jobqueue would start one): finished cases
+    # reused (files untouched), the failed one tried again, the killed one resumed
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        assert main(["sweep", str(path), "--out", str(out), "--scheduler", cluster.scheduler_address]) == 1
     with open(out / "summary.csv") as f:
         again = list(csv.DictReader(f))
     assert [r["reused"] for r in again] == ["True", "True", "False", "False"]
