@@ -62,11 +62,11 @@ def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoi
     out = pathlib.Path(out)
     from .checkpoint import load_matching
 
-    checkpoint = load_matching(out / CHECKPOINT, config) if resume else None
     if resume and (out / "summary.json").exists():
         status = json.loads((out / "summary.json").read_text()).get("status")
         if status == "completed":
             raise ValueError(f"the run in {str(out)!r} has completed; there is nothing to resume")
+    checkpoint = load_matching(out / CHECKPOINT, config) if resume else None
     if not resume:
         check_output_dir(out, overwrite)
     from .coupling import build_model  # FiPy: only once the input is known good

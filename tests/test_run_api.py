@@ -180,3 +180,24 @@ def test_dewetting_demo_grows_a_dry_spot_on_the_pillars_in_two_minutes(tmp_path)
     assert max(ds["r_cl_axis"].values[-1], ds["r_cl_diagonal"].values[-1]) >= ds["contact_radius"].values[-1]
     for name in ("map_h.png", "dewetting.png", "profiles.png"):
         assert (tmp_path / name).exists()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["movie", "RUN", "--fps", "0"], "--fps must be > 0, got 0"),
+    (["movie", "RUN", "--out", "m.avi"], "--out must end in .mp4 or .gif"),
+    (["plot", "NOWHERE"], "no run in"),
+    (["run", "NOWHERE.toml", "--out", "RUN", "--resume", "--overwrite"], "cannot read"),
+])
+def test_plot_movie_resume_bad_input_exits_2(tiny_run, tmp_path, capsys, argv, words):
+    argv = [str(tiny_run.out) if a == "RUN" else str(tmp_path / a) if a.startswith("NOWHERE") else a for a in argv]
+    assert main(argv) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_resume_of_a_completed_run_or_with_overwrite_is_refused(tiny_run, tmp_path, capsys):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(TINY.to_toml())
+    assert main(["run", str(cfg), "--out", str(tiny_run.out), "--resume"]) == 2
+    assert "has completed; there is nothing to resume" in capsys.readouterr().err
+    assert main(["run", str(cfg), "--out", str(tiny_run.out), "--resume", "--overwrite"]) == 2
+    assert "cannot be combined with --overwrite" in capsys.readouterr().err
