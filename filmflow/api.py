@@ -74,9 +74,10 @@ def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoi
     from .io import RunWriter
 
     model = build_model(config)
-    resume_steps = checkpoint["steps"] if checkpoint is not None else None
+    continued = {} if checkpoint is None else {"resume_steps": checkpoint["steps"],
+                                               "resume_snapshots": checkpoint["snapshots"]}
     extra = {k: v for k, v in (("checkpoint", checkpoint), ("checkpoint_every", checkpoint_every)) if v is not None}
-    with RunWriter(out, config, overwrite=overwrite, resume_steps=resume_steps) as writer:
+    with RunWriter(out, config, overwrite=overwrite, **continued) as writer:
         summary = drive(model, writer, progress=progress, **extra)
     on_disk = json.loads((out / "summary.json").read_text())
     return RunResult(open_run(out), on_disk, summary.final_state, out)

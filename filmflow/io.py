@@ -94,11 +94,13 @@ class RunWriter:
     Refuses a directory that already holds a run unless ``overwrite`` (the old files are then
     removed first, so two runs never mix). ``resume_steps``: continue the run already in
     ``out_dir`` after its accepted step ``resume_steps`` (the checkpoint's): later steps in
-    ``run.nc`` are dropped, as the resumed run writes them again. Call :meth:`set_geometry`
+    ``run.nc`` are dropped, as the resumed run writes them again, and so are fields at steps
+    not in ``resume_snapshots`` (the last state an interrupted run wrote on its way out, which
+    an uninterrupted run does not have). Call :meth:`set_geometry`
     (the driver does) before the first snapshot.
     """
 
-    def __init__(self, out_dir, config, overwrite=False, resume_steps=None):
+    def __init__(self, out_dir, config, overwrite=False, resume_steps=None, resume_snapshots=()):
         self.out_dir = pathlib.Path(out_dir)
         self.config = config
         self.path = self.out_dir / DATASET
@@ -118,7 +120,17 @@ class RunWriter:
             if self._file.dimensions["time"].size < self.steps:
                 raise ValueError(f"{str(self.path)!r} holds {self._file.dimensions['time'].size} steps, "
                                  f"fewer than the checkpoint's {self.steps}")
-            self._resize(self.steps)
+            with deferred_signals():
+                self._resize(self.steps)
+                f = self._file
+                keep = {int(k) for k in resume_snapshots}
+                for k in np.flatnonzero(f.variables["snapshot"][:]):
+                    if int(k) not in keep:
+                        for name in FIELDS:
+                            f.variables[name][k] = np.nan
+                        f.variables["apex"][k] = np.nan
+                        f.variables["snapshot"][k] = 0
+                self._flush()
             (self.out_dir / "summary.json").unlink(missing_ok=True)
 
     def set_geometry(self, grid, topography):

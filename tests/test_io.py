@@ -112,6 +112,26 @@ def test_lazy_open_reads_the_same_values_on_demand(tmp_path):
     lazy.close()
 
 
+def test_resuming_drops_later_steps_and_unlisted_snapshots(tmp_path):
+    with writer(tmp_path) as w:
+        for k in range(6):
+            w.write_step(row(float(k)))
+        for k in (0, 2, 3, 5):  # 3: an interrupted run's last state; 5: after the checkpoint
+            w.write_snapshot(fields(seed=k), k)
+    with RunWriter(tmp_path, Config(), resume_steps=3, resume_snapshots=[0, 2]) as w:
+        assert w.steps == 4
+        w.write_step(row(4.0))
+        w.write_step(row(5.0))
+    ds = open_run(tmp_path)
+    # the old step 5 and its fields are gone, not read back after the file grew again
+    assert ds.sizes["time"] == 6 and ds["snapshot"].values.tolist() == [1, 0, 1, 0, 0, 0]
+    assert np.isnan(ds["h"].values[5]).all()
+    assert np.isnan(ds["h"].values[3]).all() and np.isnan(ds["apex"].values[3])
+    np.testing.assert_array_equal(ds["h"].values[2].T, fields(seed=2).h)
+    with pytest.raises(ValueError, match="fewer than the checkpoint's"):
+        RunWriter(tmp_path, Config(), resume_steps=9)
+
+
 def test_snapshot_needs_its_diagnostics_row(tmp_path):
     with writer(tmp_path) as w, pytest.raises(ValueError, match="no diagnostics row"):
         w.write_snapshot(fields(), 0)
