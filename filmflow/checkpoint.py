@@ -45,6 +45,15 @@ def _digest(meta_text, arrays):
     return sha.hexdigest()
 
 
+def _plain(value):
+    """numpy scalars and arrays in a controller's state as JSON numbers and lists (exact)."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"the step controller's state must be JSON-able, got {type(value).__name__}")
+
+
 def save(path, checkpoint):
     """Write ``checkpoint`` atomically to ``path``.
 
@@ -65,7 +74,7 @@ def save(path, checkpoint):
         "snapshots": [int(k) for k in checkpoint["snapshots"]], "columns": list(COLUMNS),
     }
     # floats through repr (json): round-trips exactly; the rows as one float64 table
-    meta_text = json.dumps(meta)
+    meta_text = json.dumps(meta, default=_plain)
     arrays = {name: np.asarray(getattr(state, name), float) for name in _FIELDS}
     arrays["rows"] = np.array([[float(r[c]) for c in COLUMNS] for r in checkpoint["rows"]], float).reshape(-1, len(COLUMNS))
     buffer = _io.BytesIO()
