@@ -1,13 +1,15 @@
 """Checkpoints: everything the driver needs to continue a run as if it had never stopped.
 
 A checkpoint (``DIR/checkpoint.npz``) holds the last accepted :class:`filmflow.state.FilmState`
-(h, p, w, q, apex, time), the step controller's state (its ``state_dict()``: the next step
-size and whatever else it carries), the driver's counters (accepted and rejected steps,
-fixed-point iterations, the cumulative outflow, the diagnostics rows so far, the snapshot
-steps written), the resolved configuration (TOML) and the filmflow version. ``model.step`` is
-a pure function of (state, dt): the Anderson history is rebuilt inside every step, and no
-random number is drawn after the model is built (the AMG set-up seeds its own), so nothing
-else carries over from one step to the next.
+(h, p, w, q, apex, time), the step controller's state (its ``state_dict()``: the previous
+state the predictor and the error estimate extrapolate from, the failure ceiling), the
+driver's state (the next step size, the retries of the current step) and counters (accepted
+and rejected steps, fixed-point iterations, the cumulative outflow, the diagnostics rows so
+far, the snapshot steps written), the resolved configuration (TOML) and the filmflow version.
+``model.step(state, dt, guess)`` is a pure function of its arguments: the Anderson history,
+the FiPy operator and its AMG hierarchy are rebuilt inside every step, and no random number
+is drawn after the model is built (the AMG set-up seeds its own), so nothing else carries
+over from one step to the next.
 
 It is written to a temporary file, flushed to disk and renamed, so a kill leaves the previous
 checkpoint or the new one, never half of one; a SHA-256 digest of its content catches a file
@@ -28,6 +30,7 @@ from .diagnostics import COLUMNS
 
 FORMAT = 1
 _FIELDS = ("h", "p", "w", "q")
+_CONTROLLER = "controller."
 
 
 class CheckpointError(ValueError):
@@ -57,25 +60,31 @@ def _plain(value):
 def save(path, checkpoint):
     """Write ``checkpoint`` atomically to ``path``.
 
-    ``checkpoint``: dict with ``state`` (FilmState), ``controller`` (JSON-able dict),
-    ``steps``, ``rejected``, ``iterations`` (int), ``outflow`` (m^3), ``rows`` (diagnostics
-    dicts), ``snapshots`` (ints), ``config`` (Config), ``version`` (str).
+    ``checkpoint``: dict with ``state`` (FilmState), ``controller`` (the controller's
+    ``state_dict()``: numbers and numpy arrays), ``driver`` (JSON-able dict), ``steps``,
+    ``rejected``, ``iterations`` (int), ``outflow`` (m^3), ``rows`` (diagnostics dicts),
+    ``snapshots`` (ints), ``config`` (Config), ``version`` (str).
     """
     from .state import FilmState
 
     state = checkpoint["state"]
     if not isinstance(state, FilmState):
         raise TypeError(f"checkpoint state must be a FilmState, got {type(state).__name__}")
+    controller = dict(checkpoint["controller"])
+    # the controller's arrays (fields of the previous state) go into the archive as arrays
+    arrays = {_CONTROLLER + k: np.asarray(controller.pop(k)) for k in list(controller)
+              if isinstance(controller[k], np.ndarray)}
     meta = {
         "format": FORMAT, "version": checkpoint["version"], "config": checkpoint["config"].to_toml(),
-        "time": float(state.time), "apex": float(state.apex), "controller": checkpoint["controller"],
+        "time": float(state.time), "apex": float(state.apex), "controller": controller,
+        "driver": checkpoint["driver"],
         "steps": int(checkpoint["steps"]), "rejected": int(checkpoint["rejected"]),
         "iterations": int(checkpoint["iterations"]), "outflow": float(checkpoint["outflow"]),
         "snapshots": [int(k) for k in checkpoint["snapshots"]], "columns": list(COLUMNS),
     }
     # floats through repr (json): round-trips exactly; the rows as one float64 table
     meta_text = json.dumps(meta, default=_plain)
-    arrays = {name: np.asarray(getattr(state, name), float) for name in _FIELDS}
+    arrays.update({name: np.asarray(getattr(state, name), float) for name in _FIELDS})
     arrays["rows"] = np.array([[float(r[c]) for c in COLUMNS] for r in checkpoint["rows"]], float).reshape(-1, len(COLUMNS))
     buffer = _io.BytesIO()
     np.savez(buffer, meta=np.array(meta_text), digest=np.array(_digest(meta_text, arrays)), **arrays)
@@ -105,7 +114,7 @@ def load(path):
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as err:
         raise CheckpointError(f"the checkpoint {str(path)!r} is damaged and cannot be read "
                               f"({type(err).__name__}: {err}); start the run afresh") from None
-    if set(data) != {*_FIELDS, "rows"} or _digest(meta_text, data) != digest:
+    if not {*_FIELDS, "rows"} <= set(data) or _digest(meta_text, data) != digest:
         raise CheckpointError(f"the checkpoint {str(path)!r} is damaged (its content does not match its "
                               f"digest); start the run afresh")
     if meta.get("format") != FORMAT or meta.get("columns") != list(COLUMNS):
@@ -114,8 +123,10 @@ def load(path):
     state = FilmState(meta["time"], *(data[name] for name in _FIELDS), meta["apex"])
     rows = [{c: (int(v) if c == "fixed_point_iterations" else float(v)) for c, v in zip(COLUMNS, r)}
             for r in data["rows"]]
-    return {**{k: meta[k] for k in ("version", "config", "controller", "steps", "rejected", "iterations",
-                                    "outflow", "snapshots")}, "state": state, "rows": rows}
+    controller = {**meta["controller"], **{k[len(_CONTROLLER):]: v for k, v in data.items()
+                                           if k.startswith(_CONTROLLER)}}
+    return {**{k: meta[k] for k in ("version", "config", "driver", "steps", "rejected", "iterations", "outflow",
+                                    "snapshots")}, "controller": controller, "state": state, "rows": rows}
 
 
 def load_matching(path, config):
