@@ -32,8 +32,9 @@ def squeeze():
 def dewetting():
     """Dewetting on a pillar array (d_p = 15 um, r_p = 3.5 um, h_p = 1 um) under a soft sphere
     at p0 = 145 kPa (a = 25 um, R = 0.2 mm), theta = 30 deg with a 5 um defect of 90 deg at
-    the origin; stops when the dry spot reaches the contact-spot edge (t ~ 0.5 s), a snapshot
-    every step."""
+    the origin; stops when the dry spot reaches the contact-spot edge, a snapshot every step.
+    Measured (shared 2-core machine, load ~8): nucleation at t = 0.042 s, the edge at 0.39 s,
+    114 steps (15 rejected), 65 s wall."""
     return case_config(DEWETTING_PERIOD, settings=DEWETTING_SETTINGS)
 
 
