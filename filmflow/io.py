@@ -29,6 +29,7 @@ import json
 import os
 import pathlib
 import signal
+import threading
 import time
 
 import numpy as np
@@ -55,30 +56,44 @@ def version():
 
 def check_output_dir(out_dir, overwrite=False):
     """Raise ValueError unless ``out_dir`` can take a new run: not a file, and not holding a
-    run already (a ``run.nc``) unless ``overwrite``. Creates nothing. Returns the path."""
+    run already (a ``run.nc``, or an older run's ``diagnostics.csv``) unless ``overwrite``.
+    Creates nothing. Returns the path."""
     out_dir = pathlib.Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise ValueError(f"output directory {str(out_dir)!r} exists and is not a directory")
-    if (out_dir / DATASET).exists() and not overwrite:
-        raise ValueError(f"{str(out_dir)!r} already holds a run ({DATASET}); choose another output "
-                         f"directory, overwrite it, or resume it")
+    for marker in (DATASET, "diagnostics.csv"):  # diagnostics.csv: a run of filmflow before run.nc
+        if (out_dir / marker).exists() and not overwrite:
+            raise ValueError(f"{str(out_dir)!r} already holds a run ({marker}); choose another output "
+                             f"directory, overwrite it, or resume it")
     return out_dir
 
 
 @contextlib.contextmanager
 def deferred_signals():
-    """Hold SIGINT and SIGTERM back while the block runs, deliver them after: a Ctrl-C or a
-    batch system's kill then never lands in the middle of an HDF5 write (an interrupted write
-    leaves the library's objects unusable, and the driver still has to write the last state)."""
-    mask = getattr(signal, "pthread_sigmask", None)
-    if mask is None:
+    """Hold SIGINT and SIGTERM back while the block runs and deliver them after: a Ctrl-C or a
+    batch system's kill then never lands in the middle of an HDF5 write or of the driver's
+    bookkeeping (an interrupted write left h5py unusable; an interrupted step record left the
+    counters and the files out of step). The Python-level handlers are swapped for a recorder,
+    so a signal whose handler was already pending when the block began is held too. Only in
+    the main thread (the only one Python delivers signals to)."""
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = mask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    caught = []
+
+    def hold(signum, frame):
+        caught.append(signum)
+
+    previous = {}
     try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, hold)
         yield
     finally:
-        mask(signal.SIG_SETMASK, old)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if caught:
+            signal.raise_signal(caught[0])  # now, to the handler the caller had
 
 
 def _h5file(path, mode):
