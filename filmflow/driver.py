@@ -18,13 +18,13 @@ time and step size.
 
 import dataclasses
 import math
-import sys
 import time as _time
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .diagnostics import dewetting_summary, edge_time, model_diagnostics
+from .io import deferred_signals
 from .stepcontrol import StepController
 
 
@@ -33,7 +33,8 @@ class RunSummary:
     """How a run went. ``status`` "completed", "failed" or "interrupted"; ``steps`` accepted
     steps; ``rejected`` retried ones; ``iterations`` fixed-point iterations of all attempts;
     ``wall_time`` (s); ``final_state`` the last accepted state; ``rows`` the diagnostics rows
-    (the initial state first); ``snapshots`` the files written."""
+    (the initial state first); ``snapshots`` the steps whose fields were written;
+    ``resumed_after`` the accepted steps of the checkpoint the run was resumed from, if any."""
 
     status: str
     message: str
@@ -45,6 +46,7 @@ class RunSummary:
     rows: list = field(default_factory=list)
     snapshots: list = field(default_factory=list)
     dewetting: dict = None
+    resumed_after: int = None
 
     def to_dict(self):
         """The JSON-able part (no arrays); the dewetting keys (``t_nuc``, ``t_edge``,
@@ -52,7 +54,7 @@ class RunSummary:
         d = {k: v for k, v in dataclasses.asdict(self).items()
              if k not in ("final_state", "rows", "snapshots", "dewetting")}
         d["final_time"] = float(self.final_state.time) if self.final_state is not None else None
-        d["snapshots"] = [str(p) for p in self.snapshots]
+        d["snapshots"] = [int(k) for k in self.snapshots]
         if self.dewetting is not None:
             d.update(self.dewetting)
         return d
@@ -67,38 +69,35 @@ class RunError(RuntimeError):
 
 
 class Progress:
-    """A one-line progress bar over simulated time on a log scale (runs span many decades),
-    drawn on ``stream`` only when it is a terminal; redrawn at most every ``interval`` s."""
+    """Progress bar over simulated time (linear: t / time.end), with the elapsed wall time and
+    the accepted steps, from ``tqdm.auto`` (a widget in a notebook, a text line elsewhere, on
+    ``stream``, default stderr); nothing at all when not ``enabled``."""
 
-    def __init__(self, t_start, t_end, stream=None, enabled=True, width=30, interval=0.2):
-        self.stream = sys.stderr if stream is None else stream
-        self.enabled = bool(enabled) and hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.t0 = max(t_start, t_end * 1e-12)
+    def __init__(self, t_start, t_end, stream=None, enabled=True, interval=0.5):
+        self.enabled = bool(enabled)
         self.t_end = t_end
-        self.width, self.interval = width, interval
-        self._last = -math.inf
+        self._bar = None
+        if self.enabled:
+            from tqdm.auto import tqdm
 
-    def fraction(self, t):
-        if t >= self.t_end:
-            return 1.0
-        return min(1.0, max(0.0, math.log(max(t, self.t0) / self.t0) / math.log(self.t_end / self.t0)))
+            self._bar = tqdm(total=t_end, initial=t_start, file=stream, mininterval=interval, unit="s",
+                             bar_format="{l_bar}{bar}| t = {n:.4g} / {total:.4g} s [{elapsed}{postfix}]")
 
     def update(self, t, step, dt, iterations, force=False):
-        if not self.enabled:
+        if self._bar is None:
             return
-        now = _time.monotonic()
-        if not force and now - self._last < self.interval:
-            return
-        self._last = now
-        n = int(round(self.fraction(t) * self.width))
-        bar = "#" * n + "-" * (self.width - n)
-        self.stream.write(f"\r[{bar}] t = {t:.3e} / {self.t_end:.3g} s  step {step}  dt {dt:.2e} s  it {iterations}  ")
-        self.stream.flush()
+        self._bar.n = min(t, self.t_end)
+        if not force:  # the closing redraw keeps the last step's numbers
+            self._bar.set_postfix_str(f"step {step}, dt {dt:.2e} s, {iterations} it", refresh=False)
+        if force:
+            self._bar.refresh()
+        else:
+            self._bar.update(0)  # redraws at most every mininterval
 
     def close(self):
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
 
 
 def _finite(state):
@@ -110,14 +109,18 @@ def controller_for(config):
     return StepController(tolerance=config.time.tolerance, dt_max=config.time.dt_max)
 
 
-def run(model, writer=None, progress=False, control=None, stream=None):
+def run(model, writer=None, progress=False, control=None, stream=None, checkpoint=None, checkpoint_every=None):
     """Advance ``model`` from ``model.initial_state()`` to ``model.config.time.end``.
 
     ``writer``: an object with ``set_geometry(grid, topography)``, ``write_step(row)``,
     ``write_snapshot(state, index)`` and ``write_summary(dict)`` (a filmflow.io.RunWriter),
     or None. Snapshots: the initial state (index 0), every ``output.every`` accepted steps,
     and the final (or last good) state. ``control``: a StepController (default from the
-    config). ``progress``: draw a progress bar on ``stream`` (default stderr) if a terminal.
+    config). ``progress``: draw a progress bar (Progress) on ``stream`` (default stderr).
+    Checkpoints (filmflow.checkpoint, through ``writer.write_checkpoint``): every
+    ``checkpoint_every`` accepted steps (default ``output.every``) and on KeyboardInterrupt
+    (SIGINT, and SIGTERM in the command line). ``checkpoint``: a loaded checkpoint to continue
+    from instead of the initial state (the writer then already holds its rows).
     Returns a RunSummary; raises RunError (carrying the summary) on failure.
     """
     cfg = model.config
@@ -126,6 +129,20 @@ def run(model, writer=None, progress=False, control=None, stream=None):
     t_wall = _time.perf_counter()
     summary = RunSummary("running", "", 0, 0, 0, 0.0)
     written = set()
+    every = cfg.output.every if checkpoint_every is None else checkpoint_every
+    if not (isinstance(every, int) and every >= 1):
+        raise ValueError(f"checkpoint_every must be an integer >= 1, got {checkpoint_every!r}")
+
+    def save_checkpoint():
+        if writer is None or not hasattr(writer, "write_checkpoint"):
+            return
+        from . import __version__
+
+        writer.write_checkpoint({
+            "state": summary.final_state, "controller": control.state_dict(),
+            "driver": {"dt": dt, "retries": retries}, "steps": summary.steps, "rejected": summary.rejected,
+            "iterations": summary.iterations, "outflow": outflow, "rows": summary.rows,
+            "snapshots": summary.snapshots, "config": cfg, "version": __version__})
 
     def snapshot(state, index):
         if writer is not None and index not in written:
@@ -146,14 +163,23 @@ def run(model, writer=None, progress=False, control=None, stream=None):
             writer.write_summary(summary.to_dict())
         return summary
 
-    bar = Progress(T.dt_initial, T.end, stream=stream, enabled=progress)
-    state = model.initial_state()
+    bar = Progress(0.0, T.end, stream=stream, enabled=progress)
+    if checkpoint is not None:
+        state = checkpoint["state"]
+        summary.steps, summary.rejected = checkpoint["steps"], checkpoint["rejected"]
+        summary.iterations, outflow = checkpoint["iterations"], checkpoint["outflow"]
+        summary.rows, summary.snapshots = list(checkpoint["rows"]), list(checkpoint["snapshots"])
+        summary.resumed_after = summary.steps
+        written.update(summary.snapshots)
+        control.load_state_dict(checkpoint["controller"])
+    else:
+        state = model.initial_state()
+        outflow = 0.0
     if not _finite(state):
         raise RunError(finish("failed", "the initial state has non-finite values").message, summary)
     summary.final_state = state
     if writer is not None:
         writer.set_geometry(model.grid, model.topography)
-    outflow = 0.0
 
     def record(state, result):
         row = model_diagnostics(model, state, result, outflow)
@@ -161,10 +187,12 @@ def run(model, writer=None, progress=False, control=None, stream=None):
         if writer is not None:
             writer.write_step(row)
 
-    record(state, None)
-    snapshot(state, 0)
-    dt = T.dt_initial
-    retries = 0
+    if checkpoint is None:
+        record(state, None)
+        snapshot(state, 0)
+        dt, retries = T.dt_initial, 0
+    else:
+        dt, retries = checkpoint["driver"]["dt"], checkpoint["driver"]["retries"]
     try:
         while T.end - state.time > 1e-12 * T.end:
             remaining = T.end - state.time
@@ -180,44 +208,52 @@ def run(model, writer=None, progress=False, control=None, stream=None):
                 reason = result.message or ("non-finite values in the new state" if result.converged
                                             else f"no convergence in {result.iterations} iterations "
                                                  f"(residual {result.residual:.3g})")
-                summary.iterations += int(result.iterations)
+                attempt_iterations = int(result.iterations)
             except (KeyboardInterrupt, MemoryError):
                 raise
             except Exception as err:  # a failure inside the step rejects it; the run goes on
-                ok, reason = False, f"{type(err).__name__}: {err}"
-            if ok:
-                new = result.state
-                if not math.isclose(new.time, state.time + dt_try, rel_tol=1e-9, abs_tol=1e-12 * dt_try):
-                    msg = f"the step {where} returned time {new.time!r} instead of {state.time + dt_try!r}"
-                    raise RunError(finish("failed", msg).message, summary)
-                accepted, dt_next = control.judge(state, new, dt_try)
-                if not accepted:
-                    reason = f"local error {control.last_error:.3g} > time.tolerance = {control.tolerance:g}"
-            if not ok or not accepted:
-                summary.rejected += 1
-                retries += 1
-                dt = control.failed(dt_try) if not ok else dt_next
-                if retries > T.max_retries or dt < T.dt_min:
-                    limit = (f"{retries} retries of one step (time.max_retries = {T.max_retries})"
-                             if retries > T.max_retries else f"a step below time.dt_min = {T.dt_min:g} s")
-                    msg = f"the run gave up {where} after {limit}; last failure: {reason}"
-                    raise RunError(finish("failed", msg).message, summary)
-                continue
-            retries = 0
-            control.accept(state)
-            state = new
-            summary.steps += 1
-            summary.final_state = state
-            outflow += float(result.outflow)
-            record(state, result)
-            if summary.steps % cfg.output.every == 0:
-                snapshot(state, summary.steps)
-            bar.update(state.time, summary.steps, dt_try, result.iterations)
-            dt = dt_next
-            if T.stop_at_edge and cfg.wetting.enabled and edge_time(summary.rows[-1:]) is not None:
-                return finish("completed", f"the dry spot reached the contact edge at t = {state.time:.6g} s "
-                                           f"after {summary.steps} steps ({summary.rejected} rejected)")
+                ok, reason, attempt_iterations = False, f"{type(err).__name__}: {err}", 0
+            # the bookkeeping of an attempt as one block for a signal: a Ctrl-C or SIGTERM half-way
+            # would leave the state, the counters, the controller, the rows and the files out of
+            # step, and so the checkpoint written then
+            with deferred_signals():
+                summary.iterations += attempt_iterations
+                if ok:
+                    new = result.state
+                    if not math.isclose(new.time, state.time + dt_try, rel_tol=1e-9, abs_tol=1e-12 * dt_try):
+                        msg = f"the step {where} returned time {new.time!r} instead of {state.time + dt_try!r}"
+                        raise RunError(finish("failed", msg).message, summary)
+                    accepted, dt_next = control.judge(state, new, dt_try)
+                    if not accepted:
+                        reason = f"local error {control.last_error:.3g} > time.tolerance = {control.tolerance:g}"
+                if not ok or not accepted:
+                    summary.rejected += 1
+                    retries += 1
+                    dt = control.failed(dt_try) if not ok else dt_next
+                    if retries > T.max_retries or dt < T.dt_min:
+                        limit = (f"{retries} retries of one step (time.max_retries = {T.max_retries})"
+                                 if retries > T.max_retries else f"a step below time.dt_min = {T.dt_min:g} s")
+                        msg = f"the run gave up {where} after {limit}; last failure: {reason}"
+                        raise RunError(finish("failed", msg).message, summary)
+                    continue
+                retries = 0
+                control.accept(state)
+                state = new
+                summary.steps += 1
+                summary.final_state = state
+                outflow += float(result.outflow)
+                record(state, result)
+                if summary.steps % cfg.output.every == 0:
+                    snapshot(state, summary.steps)
+                bar.update(state.time, summary.steps, dt_try, result.iterations)
+                dt = dt_next
+                if summary.steps % every == 0:
+                    save_checkpoint()
+                if T.stop_at_edge and cfg.wetting.enabled and edge_time(summary.rows[-1:]) is not None:
+                    return finish("completed", f"the dry spot reached the contact edge at t = {state.time:.6g} s "
+                                               f"after {summary.steps} steps ({summary.rejected} rejected)")
     except KeyboardInterrupt:
+        save_checkpoint()
         finish("interrupted", f"interrupted at t = {state.time:.6g} s after {summary.steps} steps")
         raise
     return finish("completed", f"reached t = {state.time:.6g} s in {summary.steps} steps "
