@@ -51,11 +51,14 @@ class AssembledSolver:
     def __init__(self, equation, var, rtol=1e-2, maxiter=100, **amg_options):
         from fipy.solvers.scipy import LinearGMRESSolver
 
-        self.equation, self.var = equation, var
+        # equation: a FiPy term, or a callable returning a new one at every assembly (FiPy
+        # terms keep state between assemblies: with a fourth-order term, the rows of the cells
+        # at a constrained boundary depended on the term's earlier assemblies, 15 entries of
+        # 64 at 5e-7, so a step depended on the model's history and a resumed run drifted)
+        self._make = equation if callable(equation) and not hasattr(equation, "cacheMatrix") else None
+        self.equation, self.var = (None if self._make else equation), var
         self.rtol, self.maxiter = float(rtol), int(maxiter)
         self.amg_options = amg_options
-        self.equation.cacheMatrix()
-        self.equation.cacheRHSvector()
         # only a matrix holder for FiPy's assembly; the solve is below
         self._holder = LinearGMRESSolver()
         self.matrix = None
@@ -64,6 +67,10 @@ class AssembledSolver:
 
     def assemble(self):
         """FiPy assembles the matrix at the current coefficients; a new AMG hierarchy on it."""
+        if self._make is not None:
+            self.equation = self._make()
+        self.equation.cacheMatrix()
+        self.equation.cacheRHSvector()
         self.equation.justResidualVector(var=self.var, solver=self._holder)
         # copy: FiPy reassembles its cached matrix in place
         self.matrix = self.equation.matrix.matrix.tocsr(copy=True)

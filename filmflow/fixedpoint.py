@@ -95,17 +95,19 @@ class FixedPoint:
         self._c = fipy.CellVariable(mesh=mesh, value=1.0)
         self._inv_dt = fipy.Variable(1.0)
         zero = fipy.CellVariable(mesh=mesh, value=0.0)
-        eq = equations.increment_equation(self._dh, self._c, zero, self._inv_dt)
-        self.linear = AssembledSolver(eq, self._dh, rtol=linear_tolerance, maxiter=200)
+        self.linear = AssembledSolver(lambda: equations.increment_equation(self._dh, self._c, zero, self._inv_dt),
+                                      self._dh, rtol=linear_tolerance, maxiter=200)
         self.distributive = bool(distributive) and not equations.rigid and equations.operator_name == "free"
         if self.distributive:
             # traction form, for the thick film: dq/(a dt) - div(M grad dq) = -R
             self._dq = fipy.CellVariable(mesh=mesh, name="dq")
             self._dq.constrain(0.0, equations.grid.open_faces)
             self._inv_adt = fipy.Variable(1.0)
-            eq_q = (fipy.ImplicitSourceTerm(coeff=self._inv_adt, var=self._dq)
-                    == fipy.DiffusionTerm(coeff=equations.face_mobility, var=self._dq) - zero)
-            self.linear_q = AssembledSolver(eq_q, self._dq, rtol=linear_tolerance, maxiter=200)
+            def traction_form():
+                return (fipy.ImplicitSourceTerm(coeff=self._inv_adt, var=self._dq)
+                        == fipy.DiffusionTerm(coeff=equations.face_mobility, var=self._dq) - zero)
+
+            self.linear_q = AssembledSolver(traction_form, self._dq, rtol=linear_tolerance, maxiter=200)
         self.last_stats = {}
 
     @property
@@ -302,8 +304,8 @@ class RigidSecant:
         g = equations.grid
         self._phi = fipy.CellVariable(mesh=g.mesh, name="phi")
         self._phi.constrain(0.0, g.open_faces)
-        eq = fipy.DiffusionTerm(coeff=equations.face_mobility, var=self._phi) == 1.0
-        self.linear = AssembledSolver(eq, self._phi, rtol=linear_tolerance, maxiter=400)
+        self.linear = AssembledSolver(lambda: fipy.DiffusionTerm(coeff=equations.face_mobility, var=self._phi) == 1.0,
+                                      self._phi, rtol=linear_tolerance, maxiter=400)
         self.ceiling = float(equations.topography.max())
         self._warned = False
         self.last_stats = {}

@@ -61,14 +61,6 @@ def assert_same_run(a, b):
         assert sa[key] == sb[key], key
 
 
-# The real model's step is not yet a pure function of (state, dt, guess): the first matrix FiPy
-# assembles in a step depends on what the model instance did before (15 entries differ by 5e-7
-# relative between a fresh model and one that has taken any step, with equal coefficients), so
-# a resumed run (a fresh model) drifts from the uninterrupted one at 1e-12. strict: these fail
-# loudly as soon as the step is pure, and the marker must go.
-IMPURE_STEP = pytest.mark.xfail(strict=True, reason="model.step depends on the model's history (FiPy assembly)")
-
-
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     out = tmp_path_factory.mktemp("ref") / "run"
@@ -77,7 +69,6 @@ def reference(tmp_path_factory):
     return out
 
 
-@IMPURE_STEP
 def test_sigkill_mid_run_then_resume_is_bit_identical(reference, tmp_path, capsys):
     cfg = tmp_path / "c.toml"
     cfg.write_text(GROWING.to_toml())
@@ -91,7 +82,6 @@ def test_sigkill_mid_run_then_resume_is_bit_identical(reference, tmp_path, capsy
     assert json.loads((out / "summary.json").read_text())["resumed_after"] == after
 
 
-@IMPURE_STEP
 def test_sigterm_checkpoints_the_last_step_and_resumes_identically(reference, tmp_path):
     cfg = tmp_path / "c.toml"
     cfg.write_text(GROWING.to_toml())
