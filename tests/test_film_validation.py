@@ -14,6 +14,8 @@ at each test.
 
 import time
 
+import math
+
 import numpy as np
 import pytest
 
@@ -175,10 +177,14 @@ def refinement_run(cells):
     model = soft_model(cells, 2.5 * A, tolerance=1e-7, max_iterations=150)
     state = model.hertz_state(FILM)
     out = []
+    # the same time grid on every mesh, in sub-steps of at most 1 ms (the distributive fixed
+    # point did not converge the single 8 ms step from 7 ms at 128 cells)
     for dt in REFINE_STEPS:
-        res = model.step(state, dt)
-        assert res.converged, (cells, state.time, dt, res.message)
-        state = res.state
+        n = math.ceil(dt / 1e-3 - 1e-9)
+        for _ in range(n):
+            res = model.step(state, dt / n)
+            assert res.converged, (cells, state.time, dt / n, res.message)
+            state = res.state
         out.append(dg.center_value(model.grid, state.h))
     return np.array(out)
 
