@@ -143,10 +143,17 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     seq_message = "completed"
     try:
         summary = run(recorder)
-        rejected = summary.rejected
     except RunError as err:
-        seq_message, rejected = f"sequential run failed: {err}", err.summary.rejected
-    seq = recorder.steps
+        seq_message, summary = f"sequential run failed: {err}", err.summary
+    rejected = summary.rejected
+    # the steps the driver accepted: a step that converged can still be rejected by the step
+    # controller (its local error too large), and the replay must follow the accepted chain
+    accepted = [r["time"] for r in summary.rows[1:]]
+    seq, k = [], 0
+    for entry in recorder.steps:
+        if k < len(accepted) and entry["result"].state.time == accepted[k]:
+            seq.append(entry)
+            k += 1
     dts = [s["dt"] for s in seq]
 
     # 2. the monolithic reference over the same steps

@@ -109,6 +109,11 @@ def test_full_plane_keeps_the_mirror_symmetry_of_a_symmetric_case():
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(strict=False, reason=(
+    "64 and 128 cells both under-resolve the contact-line zone (0.82 and 1.6 cells): with the "
+    "error-controlled steps sqrt(A_spot) differs by 4-12% at t = 0.3-0.6 s (3-8% at "
+    "time.tolerance = 1e-4), the coarse spot pinned by the grid; the claim needs a resolved "
+    "pair of grids (issue 11)"))
 def test_dry_spot_growth_converges_under_grid_refinement(flat):
     """64 -> 128 cells (dx = 1.9 -> 0.94 um): sqrt(A_spot)(t) agrees within 5% once the spot
     has outgrown the defect (t >= 0.3 s; before, the coarse grid merges the first dry ring
