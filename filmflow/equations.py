@@ -26,7 +26,6 @@ import fipy
 
 import elastic
 
-from .grid import FilmGrid  # noqa: F401  (the grid type the equations live on)
 
 # Smallest local stiffness of the increment operator, as a fraction of a = E* k0 / 4.
 C_FLOOR = 0.1

@@ -5,14 +5,17 @@ Defect correction in the traction form. The iterate is the traction q (carrying 
 and the apex height D; the film follows from one convolution, ``h = g0 + D + G q``, so the
 residual R of paper eq 2 is exact at every iterate. Each iteration:
 
-1. R at (q, D); FiPy's increment operator (FilmEquations.increment_equation, a local
-   approximation of the Jacobian with the elastic stiffness replaced by
-   ``s(k) = a + b k^2 >= E*|k|/2``) gives the film increment dh: ``P dh = -R``. It is
-   assembled once per step (again when the film has moved by more than ``reassemble`` in
-   log h since) and solved by pyamg-preconditioned GMRES to a loose tolerance
-   (``linear_tolerance``: an increment only needs to point the right way);
-2. the elastomer: the traction increment that makes that change at constant load,
-   ``dq = K(dh - dD)``, by a loose conjugate-gradient solve;
+1. R at (q, D);
+2. the increment. FiPy assembles, once per step (again when the film has moved by more than
+   ``reassemble`` in log h), the film form ``P dh = -R`` (FilmEquations.increment_equation:
+   the elastic stiffness replaced by the local ``s(k) = a + b k^2 >= E*|k|/2``) and, with the
+   free half-space, the traction form ``dq/(a dt) - div(M grad dq) = -R``; pyamg-preconditioned
+   GMRES solves both to ``linear_tolerance`` (an increment only has to point the right way).
+   Distributive increment (free half-space): on the thin cells, where the film's own rate
+   dominates the elastic relaxation, dh from the film form, carried by a traction on the thin
+   cells alone; on the thick cells dq from the traction form (FixedPoint._distributive_increment).
+   Otherwise (periodic operator, or the fallback) dh from the film form and ``dq = K(dh - dD)``
+   at constant load by a loose conjugate-gradient solve;
 3. Anderson mixing of (q, D) over the last ``anderson_depth`` iterates, the least squares
    taken in the relative change of h.
 
