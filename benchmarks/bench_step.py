@@ -23,12 +23,11 @@ import argparse
 import json
 import math
 import time
-import warnings
 
 import numpy as np
 
 from filmflow import config as fconfig
-from filmflow import coupling, driver, paper
+from filmflow import coupling, paper
 from filmflow.stepcontrol import StepController
 
 
@@ -62,13 +61,12 @@ class Timers:
 
 
 def measure(phase, cells, steps):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        if phase == "squeeze":
-            cfg, t_start = squeeze_config(cells), 0.0
-        else:
-            cfg, t_start = paper.small_flat_case(cells=cells, end=1.0), 0.04
-        model = coupling.build_model(cfg)
+    # a cost benchmark: a ResolutionWarning (the dewetting case's contact-line zone) is shown
+    if phase == "squeeze":
+        cfg, t_start = squeeze_config(cells), 0.0
+    else:
+        cfg, t_start = paper.small_flat_case(cells=cells, end=1.0), 0.04
+    model = coupling.build_model(cfg)
     state = model.initial_state()
     control = StepController(tolerance=cfg.time.tolerance, dt_max=cfg.time.dt_max)
     dt = cfg.time.dt_initial

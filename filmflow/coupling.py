@@ -21,7 +21,7 @@ from threadpoolctl import threadpool_limits
 
 from elastic import topography as topo
 
-from .equations import C_FLOOR, FilmEquations, mobility  # noqa: F401  (re-exported)
+from .equations import FilmEquations
 from .fixedpoint import FixedPoint, RigidSecant
 from .grid import FilmGrid
 from .wetting import DisjoiningPressure, adhesion_from_config

@@ -260,7 +260,6 @@ class FilmEquations:
         set_pressure. dh, c, rhs: CellVariables; inv_dt a Variable."""
         M = self.face_mobility
         velocity = -(3.0 * self._h.faceValue**2 / (12.0 * self.viscosity)) * self._p.faceGrad
-        self.increment_velocity = velocity
         return (fipy.ImplicitSourceTerm(coeff=inv_dt, var=dh)
                 == fipy.DiffusionTerm(coeff=M * c.faceValue, var=dh)
                 - fipy.DiffusionTerm(coeff=(M, self.stiffness_b), var=dh)

@@ -3,7 +3,6 @@ checked, a diverging iteration stops early, the accepted state meets the toleran
 max norm too, the rigid apex stays above the substrate, and the undeformed start is a
 consistent state."""
 
-import warnings
 
 import numpy as np
 import pytest
@@ -75,13 +74,11 @@ def test_undeformed_start_is_consistent_and_has_no_flat_punch_edge():
 def test_rigid_apex_never_goes_below_the_substrate():
     model = CoupledFilm(FilmGrid(0.5e-3, 64, "quarter"), 1e6, 0.5, 1e-3, ETA, 1e-3, rigid=True, tolerance=1e-8)
     state = model.undeformed_state(1e-6)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ResolutionWarning)
-        for dt in (1e-1, 1.0, 10.0):
-            result = model.step(state, dt)
-            assert (not result.converged) or result.state.apex > 0
-            if not result.converged:
-                assert "substrate" in result.message or "secant" in result.message
+    for dt in (1e-1, 1.0, 10.0):
+        result = model.step(state, dt)
+        assert (not result.converged) or result.state.apex > 0
+        if not result.converged:
+            assert "substrate" in result.message or "secant" in result.message
 
 
 def test_rigid_contact_zone_below_a_few_cells_warns():
