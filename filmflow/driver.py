@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .diagnostics import dewetting_summary, edge_time, model_diagnostics
-from .io import deferred_signals
+from .io import deferred_signals, kept_interrupts
 from .stepcontrol import StepController
 
 
@@ -193,68 +193,71 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
         dt, retries = T.dt_initial, 0
     else:
         dt, retries = checkpoint["driver"]["dt"], checkpoint["driver"]["retries"]
-    try:
-        while T.end - state.time > 1e-12 * T.end:
-            remaining = T.end - state.time
-            dt_try = min(dt, T.dt_max)
-            # step onto the end time rather than leave a sliver of a step after it
-            if remaining <= dt_try * 1.001 and remaining <= T.dt_max:
-                dt_try = remaining
-            where = f"at t = {state.time:.6g} s (step {summary.steps + 1}, dt = {dt_try:.3g} s)"
-            guess = control.predict(state, dt_try)
-            try:
-                result = model.step(state, dt_try, guess)
-                ok = result.converged and _finite(result.state)
-                reason = result.message or ("non-finite values in the new state" if result.converged
-                                            else f"no convergence in {result.iterations} iterations "
-                                                 f"(residual {result.residual:.3g})")
-                attempt_iterations = int(result.iterations)
-            except (KeyboardInterrupt, MemoryError):
-                raise
-            except Exception as err:  # a failure inside the step rejects it; the run goes on
-                ok, reason, attempt_iterations = False, f"{type(err).__name__}: {err}", 0
-            # the bookkeeping of an attempt as one block for a signal: a Ctrl-C or SIGTERM half-way
-            # would leave the state, the counters, the controller, the rows and the files out of
-            # step, and so the checkpoint written then
-            with deferred_signals():
-                summary.iterations += attempt_iterations
-                if ok:
-                    new = result.state
-                    if not math.isclose(new.time, state.time + dt_try, rel_tol=1e-9, abs_tol=1e-12 * dt_try):
-                        msg = f"the step {where} returned time {new.time!r} instead of {state.time + dt_try!r}"
-                        raise RunError(finish("failed", msg).message, summary)
-                    accepted, dt_next = control.judge(state, new, dt_try)
-                    if not accepted:
-                        reason = f"local error {control.last_error:.3g} > time.tolerance = {control.tolerance:g}"
-                if not ok or not accepted:
-                    summary.rejected += 1
-                    retries += 1
-                    dt = control.failed(dt_try) if not ok else dt_next
-                    if retries > T.max_retries or dt < T.dt_min:
-                        limit = (f"{retries} retries of one step (time.max_retries = {T.max_retries})"
-                                 if retries > T.max_retries else f"a step below time.dt_min = {T.dt_min:g} s")
-                        msg = f"the run gave up {where} after {limit}; last failure: {reason}"
-                        raise RunError(finish("failed", msg).message, summary)
-                    continue
-                retries = 0
-                control.accept(state)
-                state = new
-                summary.steps += 1
-                summary.final_state = state
-                outflow += float(result.outflow)
-                record(state, result)
-                if summary.steps % cfg.output.every == 0:
-                    snapshot(state, summary.steps)
-                bar.update(state.time, summary.steps, dt_try, result.iterations)
-                dt = dt_next
-                if summary.steps % every == 0:
-                    save_checkpoint()
-                if T.stop_at_edge and cfg.wetting.enabled and edge_time(summary.rows[-1:]) is not None:
-                    return finish("completed", f"the dry spot reached the contact edge at t = {state.time:.6g} s "
-                                               f"after {summary.steps} steps ({summary.rejected} rejected)")
-    except KeyboardInterrupt:
-        save_checkpoint()
-        finish("interrupted", f"interrupted at t = {state.time:.6g} s after {summary.steps} steps")
-        raise
+    with kept_interrupts() as interrupts:
+        try:
+            while T.end - state.time > 1e-12 * T.end:
+                remaining = T.end - state.time
+                dt_try = min(dt, T.dt_max)
+                # step onto the end time rather than leave a sliver of a step after it
+                if remaining <= dt_try * 1.001 and remaining <= T.dt_max:
+                    dt_try = remaining
+                where = f"at t = {state.time:.6g} s (step {summary.steps + 1}, dt = {dt_try:.3g} s)"
+                guess = control.predict(state, dt_try)
+                try:
+                    result = model.step(state, dt_try, guess)
+                    ok = result.converged and _finite(result.state)
+                    reason = result.message or ("non-finite values in the new state" if result.converged
+                                                else f"no convergence in {result.iterations} iterations "
+                                                     f"(residual {result.residual:.3g})")
+                    attempt_iterations = int(result.iterations)
+                except (KeyboardInterrupt, MemoryError):
+                    raise
+                except Exception as err:  # a failure inside the step rejects it; the run goes on
+                    ok, reason, attempt_iterations = False, f"{type(err).__name__}: {err}", 0
+                # a Ctrl-C or SIGTERM that a bare ``except:`` inside FiPy swallowed during the step
+                interrupts.check()
+                # the bookkeeping of an attempt as one block for a signal: a Ctrl-C or SIGTERM half-way
+                # would leave the state, the counters, the controller, the rows and the files out of
+                # step, and so the checkpoint written then
+                with deferred_signals():
+                    summary.iterations += attempt_iterations
+                    if ok:
+                        new = result.state
+                        if not math.isclose(new.time, state.time + dt_try, rel_tol=1e-9, abs_tol=1e-12 * dt_try):
+                            msg = f"the step {where} returned time {new.time!r} instead of {state.time + dt_try!r}"
+                            raise RunError(finish("failed", msg).message, summary)
+                        accepted, dt_next = control.judge(state, new, dt_try)
+                        if not accepted:
+                            reason = f"local error {control.last_error:.3g} > time.tolerance = {control.tolerance:g}"
+                    if not ok or not accepted:
+                        summary.rejected += 1
+                        retries += 1
+                        dt = control.failed(dt_try) if not ok else dt_next
+                        if retries > T.max_retries or dt < T.dt_min:
+                            limit = (f"{retries} retries of one step (time.max_retries = {T.max_retries})"
+                                     if retries > T.max_retries else f"a step below time.dt_min = {T.dt_min:g} s")
+                            msg = f"the run gave up {where} after {limit}; last failure: {reason}"
+                            raise RunError(finish("failed", msg).message, summary)
+                        continue
+                    retries = 0
+                    control.accept(state)
+                    state = new
+                    summary.steps += 1
+                    summary.final_state = state
+                    outflow += float(result.outflow)
+                    record(state, result)
+                    if summary.steps % cfg.output.every == 0:
+                        snapshot(state, summary.steps)
+                    bar.update(state.time, summary.steps, dt_try, result.iterations)
+                    dt = dt_next
+                    if summary.steps % every == 0:
+                        save_checkpoint()
+                    if T.stop_at_edge and cfg.wetting.enabled and edge_time(summary.rows[-1:]) is not None:
+                        return finish("completed", f"the dry spot reached the contact edge at t = {state.time:.6g} s "
+                                                   f"after {summary.steps} steps ({summary.rejected} rejected)")
+        except KeyboardInterrupt:
+            save_checkpoint()
+            finish("interrupted", f"interrupted at t = {state.time:.6g} s after {summary.steps} steps")
+            raise
     return finish("completed", f"reached t = {state.time:.6g} s in {summary.steps} steps "
                                f"({summary.rejected} rejected)")

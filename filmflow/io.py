@@ -96,6 +96,50 @@ def deferred_signals():
             signal.raise_signal(caught[0])  # now, to the handler the caller had
 
 
+class _KeptInterrupts:
+    def __init__(self):
+        self.handlers, self.pending = {}, []
+
+    def wrap(self, handler):
+        def recorded(signum, frame):
+            self.pending.append(signum)
+            handler(signum, frame)
+        return recorded
+
+    def check(self):
+        """Deliver again, to the handler the block began with, a signal whose exception
+        was swallowed since; a no-op otherwise."""
+        if self.pending:
+            signum = self.pending[0]
+            self.pending.clear()
+            self.handlers[signum](signum, None)
+
+
+@contextlib.contextmanager
+def kept_interrupts():
+    """While the block runs, remember every SIGINT and SIGTERM delivered to a Python handler,
+    so that ``kept.check()`` (called by the driver between steps) raises it again if the
+    exception never arrived. FiPy evaluates variables inside bare ``except:`` clauses (an
+    operator variable's ``unit``), which swallow a KeyboardInterrupt raised there: a Ctrl-C
+    or a batch system's SIGTERM that landed in one was lost, and the run went on. Yields
+    the object with ``check()``; only the main thread receives signals, so elsewhere
+    ``check()`` is a no-op."""
+    kept = _KeptInterrupts()
+    if threading.current_thread() is not threading.main_thread():
+        yield kept
+        return
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            handler = signal.getsignal(sig)
+            if callable(handler):
+                kept.handlers[sig] = handler
+                signal.signal(sig, kept.wrap(handler))
+        yield kept
+    finally:
+        for sig, handler in kept.handlers.items():
+            signal.signal(sig, handler)
+
+
 def _h5file(path, mode):
     import h5netcdf
 

@@ -193,3 +193,27 @@ def test_stop_at_edge_ends_the_run_when_the_dry_spot_reaches_the_contact_edge(tm
     assert saved["t_nuc"] == saved["t_edge"] == pytest.approx(summary.final_state.time)
     assert 0.1 < saved["t_edge"] < 0.2 and summary.final_state.time < cfg.time.end
     assert set(saved["anisotropy"]) == {"20", "40", "60", "80", "100"}
+
+
+class SwallowingDouble(ExponentialDecayDouble):
+    """Its third step receives a SIGINT inside a bare ``except:``, as FiPy's operator
+    variables do when a Ctrl-C lands while their ``unit`` is evaluated."""
+
+    def step(self, state, dt, guess=None):
+        if len(self.calls) == 2:
+            import signal
+
+            try:
+                signal.raise_signal(signal.SIGINT)
+            except:  # noqa: E722  (the double's point)
+                pass
+        return super().step(state, dt, guess)
+
+
+def test_an_interrupt_swallowed_inside_a_step_stops_the_run_after_that_step(tmp_path):
+    model = SwallowingDouble(config())
+    with RunWriter(tmp_path, model.config) as w, pytest.raises(KeyboardInterrupt):
+        run(model, w)
+    assert len(model.calls) == 3
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["steps"] == 2
