@@ -211,9 +211,17 @@ class SwallowingDouble(ExponentialDecayDouble):
 
 
 def test_an_interrupt_swallowed_inside_a_step_stops_the_run_after_that_step(tmp_path):
-    model = SwallowingDouble(config())
-    with RunWriter(tmp_path, model.config) as w, pytest.raises(KeyboardInterrupt):
-        run(model, w)
+    import signal
+
+    # Python's own Ctrl-C handler, as in a script or a notebook (an earlier test of the
+    # suite may have left another one)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        model = SwallowingDouble(config())
+        with RunWriter(tmp_path, model.config) as w, pytest.raises(KeyboardInterrupt):
+            run(model, w)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert len(model.calls) == 3
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] == 2
