@@ -35,11 +35,13 @@ FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "quick": (5, 10, 15, 20, 40)}
 CONTACT_OVER_RADIUS = 0.125
 
 SETTINGS = {
-    # contact radius a (m), pillar edge s_p (m), cell size (m), precursor h* (m), end time (s)
+    # contact radius a (m), pillar edge s_p (m), cell size (m), precursor h* (m), end time (s),
+    # largest step (s), the film increment's GMRES tolerance (1e-6 before: the quick d_p = 25 um
+    # case reached the edge at 0.8776 s against 0.8766 s, in 158 steps against 157, and 1.5x faster)
     "quick": {"contact_radius": 40e-6, "edge_width": 20e-6 / 3, "dx": 5e-6 / 3, "precursor": 50e-9, "end": 5.0,
-              "dt_max": 0.1, "linear_tolerance": 1e-6},
+              "dt_max": 0.1, "linear_tolerance": 1e-2},
     "full": {"contact_radius": 250e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "precursor": 50e-9, "end": 60.0,
-             "dt_max": 0.05, "linear_tolerance": 1e-6},
+             "dt_max": 0.05, "linear_tolerance": 1e-2},
 }
 
 
