@@ -74,12 +74,14 @@ class FixedPoint:
     ``max_iterations``, ``anderson_depth`` (0: plain fixed point), ``linear_tolerance`` of the
     film increment's GMRES, ``traction_tolerance`` of the traction increments' conjugate
     gradients, ``reassemble`` (largest |log(h/h_assembled)| before FiPy reassembles),
-    ``distributive`` (the switched increment, free half-space only; else the film form).
+    ``distributive`` (the switched increment, free half-space only; else the film form),
+    ``thin_cells`` and ``thin_fraction`` (its thin/thick transition is judged at the wavelength
+    ``max(thin_cells dx, thin_fraction L)``, L the domain's half-width).
     """
 
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-2,
                  traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
-                 distributive=True, backtrack_growth=10.0, thin_cells=4.0):
+                 distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8):
         self.equations = equations
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
@@ -90,6 +92,7 @@ class FixedPoint:
         self.diverge_factor = float(diverge_factor)
         self.backtrack_growth = float(backtrack_growth)
         self.thin_cells = float(thin_cells)
+        self.thin_fraction = float(thin_fraction)
         mesh = equations.grid.mesh
         self._volumes = np.asarray(mesh.cellVolumes)
         # film form: P dh = -R (the right-hand side -V R is set directly in the solve)
@@ -130,10 +133,14 @@ class FixedPoint:
             self.linear_q.assemble()
             # thin where the film's own rate dominates the elastic term at k0/2:
             # dt M E* k^3 / 2 < 1
-            # at the wavelength max(4 dx, L/16): judged at the grid scale the thin set shrank
-            # under refinement, and at 256 and 512 cells steps of 0.1 s stalled that converged
-            # in 14 and 22 iterations with the transition at a fixed length (25 um of 400)
-            k = np.pi / max(self.thin_cells * g.dx, g.half_width / 16)
+            # at the wavelength max(thin_cells dx, thin_fraction L). Judged at the grid scale the
+            # thin set shrank under refinement, and at 256 and 512 cells steps of 0.1 s stalled
+            # that converged in 14 and 22 iterations with the transition at a fixed length. At
+            # L/16 a dewetting contact's whole thin film (60-300 nm) counted as thick and most
+            # steps diverged or stalled and fell back to the film form (42 and 33 iterations per
+            # step at 128^2 and 256^2); at L/8: 12 and 19, no fallback (squeeze: 7, 9, 16 at
+            # 128^2, 256^2, 512^2 against 10, 10, 13 at L/16)
+            k = np.pi / max(self.thin_cells * g.dx, self.thin_fraction * g.half_width)
             self._thin = dt * h**3 / (12 * e.viscosity) * e.contact_modulus * k**3 / 2 < 1.0
             self._unit = None
 
