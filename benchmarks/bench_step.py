@@ -7,8 +7,8 @@ Each case runs the driver (error-controlled steps, predictor, the production fix
 for ``--steps`` accepted steps and reports fixed-point iterations per accepted step,
 rejected steps, and the wall time per iteration split into the traction solves (elastic),
 the FiPy increment solves (assembly, AMG, GMRES), the residual (fluxes, tangential
-displacement) and the rest. Cells are per side of the full domain (quarter symmetry:
-half as many per side are solved).
+displacement) and the rest, and the GMRES iterations per solve of each increment form.
+Cells are per side of the full domain (quarter symmetry: half as many per side are solved).
 
 Phases:
 - ``squeeze``: the soft sphere draining to the Hertz contact (R = 2 mm, F = 5 mN,
@@ -108,9 +108,13 @@ def measure(phase, cells, steps):
     per_it = out["wall"] / max(out["iterations"], 1)
     parts = {k: v / max(out["iterations"], 1) for k, v in timers.total.items()}
     parts["other"] = per_it - sum(parts.values())
+    # GMRES iterations per solve of each increment form, over the whole run (the untimed start
+    # of the dewetting phase included)
+    solvers = [("film form", s.linear)] + ([("traction form", s.linear_q)] if s.distributive else [])
+    gmres = {name: lin.iterations / max(lin.solves, 1) for name, lin in solvers}
     return dict(phase=phase, cells=cells, solved=int(np.prod(model.grid.shape)), t0=t0, t1=state.time, **out,
                 iterations_per_step=out["iterations"] / max(out["steps"], 1), wall_per_iteration=per_it,
-                parts=parts)
+                parts=parts, gmres_per_solve=gmres)
 
 
 def main(argv=None):
@@ -122,8 +126,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     rows = []
     print("| phase | cells (solved) | t (s) | steps (rejected) | iterations / step | ms / iteration | "
-          "elastic | assembly | film solve | residual | other |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "elastic | assembly | film solve | residual | other | GMRES / solve (film, traction form) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for phase in args.phase:
         for cells in args.cells:
             r = measure(phase, cells, args.steps)
@@ -132,7 +136,7 @@ def main(argv=None):
             print(f"| {phase} | {cells}^2 ({r['solved']}) | {r['t0']:.3g}-{r['t1']:.3g} | {r['steps']} ({r['rejected']}) "
                   f"| {r['iterations_per_step']:.1f} | {1e3 * r['wall_per_iteration']:.0f} | {p.get('elastic', 0):.0f} "
                   f"| {p.get('assembly', 0):.0f} | {p.get('film_solve', 0):.0f} | {p.get('residual', 0):.0f} "
-                  f"| {p['other']:.0f} |", flush=True)
+                  f"| {p['other']:.0f} | {' / '.join(f'{v:.1f}' for v in r['gmres_per_solve'].values())} |", flush=True)
             print(json.dumps(r), flush=True)
     if args.json:
         with open(args.json, "w") as f:
