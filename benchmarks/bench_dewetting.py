@@ -2,22 +2,27 @@
 
     python benchmarks/bench_dewetting.py convergence [--cells 64,128]
     python benchmarks/bench_dewetting.py full-step [--steps 1]
+    python benchmarks/bench_dewetting.py cases DIR
 
 ``convergence`` runs :func:`filmflow.paper.small_flat_case` at each resolution and prints
 sqrt(A_spot) and r_cl_axis at common times (interpolated) with the wall time, steps and
 fixed-point iterations. ``full-step`` times the first steps of the full-settings d_p = 25 um
 case (the paper's a = 250 um; 410k cells on the quarter) to estimate what a full run costs.
 The wall time of ``filmflow paper --figure 7 --quick`` is measured with the command itself
-(it prints it) and goes into docs/benchmarks.md section 4.
+(it prints it); ``cases DIR`` prints the table of docs/benchmarks.md section 4 from the runs that
+command left in DIR. Resolution warnings are shown (the quick settings and small_flat_case
+under-resolve the contact-line zone).
 """
 
 import argparse
+import json
+import math
+import pathlib
 import time
-import warnings
 
 import numpy as np
 
-from filmflow.coupling import ResolutionWarning, build_model
+from filmflow.coupling import build_model
 from filmflow.driver import run
 from filmflow.paper import case_config, small_flat_case
 
@@ -25,9 +30,7 @@ from filmflow.paper import case_config, small_flat_case
 def convergence(cells_list, times=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)):
     table = {}
     for cells in cells_list:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ResolutionWarning)
-            model = build_model(small_flat_case(cells))
+        model = build_model(small_flat_case(cells))
         summary = run(model)
         t = np.array([r["time"] for r in summary.rows])
         spot = np.sqrt(np.array([r["A_spot"] for r in summary.rows]))
@@ -46,9 +49,7 @@ def convergence(cells_list, times=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)):
 def full_step(steps):
     cfg = case_config(25e-6, quick=False)
     start = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ResolutionWarning)
-        model = build_model(cfg)
+    model = build_model(cfg)
     state = model.initial_state()
     print(f"full d_p = 25 um: {model.grid.shape[0]}^2 cells (quarter), set-up {time.perf_counter() - start:.0f} s")
     dt = cfg.time.dt_initial
@@ -60,6 +61,34 @@ def full_step(steps):
         state = result.state if result.converged else state
 
 
+def cases(directory, after=0.4):
+    """The docs table of the paper's cases in ``directory`` (one folder per case)."""
+    from filmflow import open_run
+    from filmflow.paper import PERIODS, case_name
+
+    print("| case | steps (rejected) | fixed-point iterations | wall (s) | t_nuc (s) | t_edge (s) "
+          f"| anisotropy at r_cl/h_p = 20 / 40 | r_cl axis, diagonal {after} s after t_nuc (um) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for period in PERIODS:
+        folder = pathlib.Path(directory) / case_name(period)
+        if not (folder / "summary.json").exists():
+            continue
+        s = json.loads((folder / "summary.json").read_text())
+        a = s.get("anisotropy") or {}
+        ds = open_run(folder)
+        t = ds["time"].values
+        at = (s["t_nuc"] or math.nan) + after
+        axis, diagonal = (1e6 * np.interp(at, t, ds[v].values) for v in ("r_cl_axis", "r_cl_diagonal"))
+        name = "flat" if math.isinf(period) else f"d_p = {period * 1e6:.0f} um"
+
+        def num(x, fmt=".3g"):
+            return "-" if x is None else format(x, fmt)
+
+        print(f"| {name} | {s['steps']} ({s['rejected']}) | {s['iterations']} | {s['wall_time']:.0f} "
+              f"| {num(s['t_nuc'])} | {num(s['t_edge'])} | {num(a.get('20'), '.2f')} / {num(a.get('40'), '.2f')} "
+              f"| {axis:.1f}, {diagonal:.1f} |")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="what", required=True)
@@ -67,9 +96,13 @@ def main():
     p.add_argument("--cells", default="64,128")
     p = sub.add_parser("full-step")
     p.add_argument("--steps", type=int, default=1)
+    p = sub.add_parser("cases")
+    p.add_argument("directory")
     args = parser.parse_args()
     if args.what == "convergence":
         convergence([int(c) for c in args.cells.split(",")])
+    elif args.what == "cases":
+        cases(args.directory)
     else:
         full_step(args.steps)
 
