@@ -97,6 +97,8 @@ def deferred_signals():
 
 
 class _KeptInterrupts:
+    """The handlers a kept_interrupts block began with, and the signals delivered since."""
+
     def __init__(self):
         self.handlers, self.pending = {}, []
 

@@ -213,8 +213,8 @@ class SwallowingDouble(ExponentialDecayDouble):
 def test_an_interrupt_swallowed_inside_a_step_stops_the_run_after_that_step(tmp_path):
     import signal
 
-    # Python's own Ctrl-C handler, as in a script or a notebook (an earlier test of the
-    # suite may have left another one)
+    # Python's own Ctrl-C handler, as in a script or a notebook: a process started in the
+    # background by a non-interactive shell inherits SIGINT ignored
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         model = SwallowingDouble(config())
