@@ -12,12 +12,11 @@ agreement. A resolved case (h* = 80 nm, 2.1 cells at 64) dewets differently: a d
 the rim of the dimple joins the spot and the whole contact dries at t = 0.38 s."""
 
 import math
-import warnings
 
 import numpy as np
 import pytest
 
-from filmflow.coupling import ResolutionWarning, build_model
+from filmflow.coupling import build_model
 from filmflow.diagnostics import dry_mask, dry_threshold
 from filmflow.driver import run
 from filmflow.paper import small_flat_case
@@ -49,10 +48,10 @@ class MemoryWriter:
 
 def simulate(changes):
     cfg = FLAT.updated({"output": {"every": 1}, **changes})
-    with warnings.catch_warnings():
-        # under-resolved on purpose (module docstring): the claims here do not rest on it
-        warnings.simplefilter("ignore", ResolutionWarning)
-        model = build_model(cfg)
+    # under-resolved on purpose (module docstring): the ResolutionWarning is shown, and the
+    # claims here (where the spot nucleates, symmetry, monotone area, equilibrium) do not rest
+    # on the contact line's position
+    model = build_model(cfg)
     writer = MemoryWriter()
     summary = run(model, writer)
     assert summary.status == "completed", summary.message
