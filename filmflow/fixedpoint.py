@@ -9,7 +9,8 @@ residual R of paper eq 2 is exact at every iterate. Each iteration:
 2. the increment. FiPy assembles, once per step (again when the film has moved by more than
    ``reassemble`` in log h), the film form ``P dh = -R`` (FilmEquations.increment_equation:
    the elastic stiffness replaced by the local ``s(k) = a + b k^2 >= E*|k|/2``) and, with the
-   free half-space, the traction form ``dq/(a dt) - div(M grad dq) = -R``; pyamg-preconditioned
+   free half-space, the traction form ``dq/(a_q dt) - div(M grad dq) = -R`` (``1/a_q`` the
+   compliance of the domain's longest wave, dq = 0 on the thin cells); pyamg-preconditioned
    GMRES solves both to ``linear_tolerance`` (an increment only has to point the right way).
    Distributive increment (free half-space): on the thin cells, where the film's own rate
    dominates the elastic relaxation, dh from the film form, carried by a traction on the thin
@@ -63,6 +64,10 @@ class Anderson:
         return x + f - (dX + dF) @ gamma
 
 
+# the traction form's penalty factor on the thin cells (dq = 0 there)
+PENALTY = 1e6
+
+
 def _rms(a):
     return float(np.sqrt(np.mean(a**2)))
 
@@ -76,12 +81,15 @@ class FixedPoint:
     gradients, ``reassemble`` (largest |log(h/h_assembled)| before FiPy reassembles),
     ``distributive`` (the switched increment, free half-space only; else the film form),
     ``thin_cells`` and ``thin_fraction`` (its thin/thick transition is judged at the wavelength
-    ``max(thin_cells dx, thin_fraction L)``, L the domain's half-width).
+    ``max(thin_cells dx, thin_fraction L)``, L the domain's half-width), ``traction_fraction``
+    (the traction form's compliance ``1/a_q = 4 / (E* k_q)`` is taken at ``k_q = pi /
+    (traction_fraction L)``).
     """
 
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-2,
                  traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
-                 distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8):
+                 distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8,
+                 traction_fraction=1.0):
         self.equations = equations
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
@@ -93,6 +101,7 @@ class FixedPoint:
         self.backtrack_growth = float(backtrack_growth)
         self.thin_cells = float(thin_cells)
         self.thin_fraction = float(thin_fraction)
+        self.traction_fraction = float(traction_fraction)
         mesh = equations.grid.mesh
         self._volumes = np.asarray(mesh.cellVolumes)
         # film form: P dh = -R (the right-hand side -V R is set directly in the solve)
@@ -105,10 +114,10 @@ class FixedPoint:
                                       self._dh, rtol=linear_tolerance, maxiter=200)
         self.distributive = bool(distributive) and not equations.rigid and equations.operator_name == "free"
         if self.distributive:
-            # traction form, for the thick film: dq/(a dt) - div(M grad dq) = -R
+            # traction form, for the thick film: dq/(a_q dt) - div(M grad dq) = -R
             self._dq = fipy.CellVariable(mesh=mesh, name="dq")
             self._dq.constrain(0.0, equations.grid.open_faces)
-            self._inv_adt = fipy.Variable(1.0)
+            self._inv_adt = fipy.CellVariable(mesh=mesh, value=1.0)
             def traction_form():
                 return (fipy.ImplicitSourceTerm(coeff=self._inv_adt, var=self._dq)
                         == fipy.DiffusionTerm(coeff=equations.face_mobility, var=self._dq) - zero)
@@ -129,8 +138,6 @@ class FixedPoint:
         self._inv_dt.setValue(1.0 / dt)
         self.linear.assemble()
         if distributive:
-            self._inv_adt.setValue(1.0 / (e.stiffness_a * dt))
-            self.linear_q.assemble()
             # thin where the film's own rate dominates the elastic term at k0/2:
             # dt M E* k^3 / 2 < 1
             # at the wavelength max(thin_cells dx, thin_fraction L). Judged at the grid scale the
@@ -143,6 +150,16 @@ class FixedPoint:
             k = np.pi / max(self.thin_cells * g.dx, self.thin_fraction * g.half_width)
             self._thin = dt * h**3 / (12 * e.viscosity) * e.contact_modulus * k**3 / 2 < 1.0
             self._unit = None
+            # the traction form's local compliance 1/a_q = 4 / (E* k_q) at the domain's longest
+            # wave k_q = pi / (traction_fraction L): never below the half-space's 2 / (E* k), so
+            # that no elastic mode is over-corrected. At a_q = a (k0 = pi/(2 dx)) the long waves
+            # of the thick film were over-corrected by up to k0 L / (2 pi), a factor growing with
+            # the grid. The thin cells, whose traction the film form sets, enter it as dq = 0 (a
+            # penalty): left free, their dq shaped the thick cells' solution next to them and
+            # was then dropped, and the residual sat at the thin/thick interface
+            inv_adt = 4 * self.traction_fraction * g.half_width / (np.pi * e.contact_modulus * dt)
+            self._inv_adt.setValue(g.to_fipy(np.where(self._thin, PENALTY * inv_adt, inv_adt)))
+            self.linear_q.assemble()
 
     def increment(self, r):
         """The film-form increment dh, ``P dh = -r``, at the last assembled operator."""
