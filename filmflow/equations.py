@@ -146,36 +146,25 @@ class FilmEquations:
         full = g.unfold(dh)
         return g.fold(self.operator.traction(full, mean=0.0)), float(full.mean())
 
-    def supported_traction(self, dh, support, rtol, unit=None):
-        """The traction increment dq carried by the cells ``support`` only (zero elsewhere)
-        and the apex increment dD that move the surface by dh on the support at constant load:
-        ``(G dq)|_S + dD = dh|_S``, ``integral dq dA = 0`` (free half-space). The rest of the
-        surface follows, ``G dq + dD``. Conjugate gradients on the restricted compliance to
-        ``rtol``; ``unit`` the support's unit traction ``(G|_S)^-1 1`` if known (it is
-        returned second, to be reused while the support is the same)."""
+    def support_unit_traction(self, support, rtol):
+        """The unit traction u (Pa/m) of the cells ``support``: zero off the support, it moves
+        the surface by one unit on it, ``(G u)|_S = 1`` (free half-space); the rest of the
+        surface follows, ``G u``. Conjugate gradients on the restricted compliance to ``rtol``."""
         import scipy.sparse.linalg as spla
 
-        g, op = self.grid, self.operator
-        n, mask = dh.size, support.astype(float)
+        shape, op = support.shape, self.operator
+        n, mask = support.size, support.astype(float)
         precondition = getattr(op, "precondition", None)
-
-        def solve(b):
-            A = spla.LinearOperator((n, n), dtype=float, matvec=lambda v: (
-                mask * self.compliance(mask * v.reshape(dh.shape))).ravel())
-            M = None
-            if precondition is not None:
-                M = spla.LinearOperator((n, n), dtype=float,
-                                        matvec=lambda v: (mask * precondition(mask * v.reshape(dh.shape))).ravel())
-            x, info = spla.cg(A, (mask * b).ravel(), rtol=rtol, atol=0.0, maxiter=500, M=M)
-            if info != 0:
-                raise RuntimeError(f"supported traction: conjugate gradients did not reach rtol = {rtol:g}")
-            return mask * x.reshape(dh.shape)
-
-        if unit is None:
-            unit = solve(np.ones(dh.shape))
-        dqa = solve(dh)
-        dD = g.integral(dqa) / g.integral(unit)
-        return dqa - dD * unit, float(dD), unit
+        A = spla.LinearOperator((n, n), dtype=float, matvec=lambda v: (
+            mask * self.compliance(mask * v.reshape(shape))).ravel())
+        M = None
+        if precondition is not None:
+            M = spla.LinearOperator((n, n), dtype=float,
+                                    matvec=lambda v: (mask * precondition(mask * v.reshape(shape))).ravel())
+        x, info = spla.cg(A, mask.ravel(), rtol=rtol, atol=0.0, maxiter=500, M=M)
+        if info != 0:
+            raise RuntimeError(f"support unit traction: conjugate gradients did not reach rtol = {rtol:g}")
+        return mask * x.reshape(shape)
 
     def load_error(self, q):
         """``(integral q dA - F) / F``: zero when the elastomer carries the load."""

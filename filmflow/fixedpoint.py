@@ -13,8 +13,8 @@ residual R of paper eq 2 is exact at every iterate. Each iteration:
    compliance of the domain's longest wave, dq = 0 on the thin cells); pyamg-preconditioned
    GMRES solves both to ``linear_tolerance`` (an increment only has to point the right way).
    Distributive increment (free half-space): on the thin cells, where the film's own rate
-   dominates the elastic relaxation, dh from the film form, carried by a traction on the thin
-   cells alone; on the thick cells dq from the traction form (FixedPoint._distributive_increment).
+   dominates the elastic relaxation, the elastic traction of the film form's dh, kept on the
+   thin cells; on the thick cells dq from the traction form (FixedPoint._distributive_increment).
    Otherwise (periodic operator, or the fallback) dh from the film form and ``dq = K(dh - dD)``
    at constant load by a loose conjugate-gradient solve;
 3. Anderson mixing of (q, D) over the last ``anderson_depth`` iterates, the least squares
@@ -168,26 +168,32 @@ class FixedPoint:
 
     def _distributive_increment(self, r):
         """The switched (distributive) increment (dh, dq, dD), in the spirit of Venner and
-        Lubrecht: where the film is thin (the film's own rate dominates at k0/2) the film form
-        gives dh and the traction that makes it is carried by the thin cells alone; where the
-        film is thick the traction form gives dq. The surface of the thick film then follows
-        the contact's deformation, as it must, instead of being held in place by a traction
-        the liquid there cannot carry (with the film form alone, that traction made a first
-        iterate whose residual in the outer film was 1e3-1e4 times the starting one)."""
+        Lubrecht: where the film is thin (the film's own rate dominates at the transition
+        wavelength) the film form gives dh, and the elastic traction ``K(dh - dD)`` that makes
+        it over the whole surface is kept on the thin cells; where the film is thick the
+        traction form gives dq. The surface of the thick film then follows the contact's
+        deformation, as it must, instead of being held in place by a traction the liquid there
+        cannot carry (with the film form alone, that traction made a first iterate whose
+        residual in the outer film was 1e3-1e4 times the starting one). A traction carried by
+        the thin cells alone that makes dh exactly there (before commit <this>) is a flat-punch
+        problem, singular at the support's edge: its spike at the thin/thick interface held the
+        largest residual there and grew sharper with the grid."""
         e, g = self.equations, self.equations.grid
         thin = self._thin
         if thin.any():
             dh1 = self.increment(r)
-            dqt, dDt, self._unit = e.supported_traction(np.where(thin, dh1, 0.0), thin, self.traction_tolerance,
-                                                        self._unit)
+            if self._unit is None:
+                self._unit = e.support_unit_traction(thin, self.traction_tolerance)
+            dqa, dDt = e.traction_increment(dh1, self.traction_tolerance)
+            dqt = np.where(thin, dqa, 0.0)
         else:
             # all thick: the traction form everywhere, the load kept by the body's unit traction
-            dqt, dDt, self._unit = 0.0, 0.0, e.unit_traction
+            dqt, dDt, self._unit = np.zeros(g.shape), 0.0, e.unit_traction
         dqh = g.from_fipy(self.linear_q.solve(-self._volumes * g.to_fipy(np.where(thin, 0.0, r)),
                                               what="the traction-form increment"))
         dqh = np.where(thin, 0.0, dqh)
-        # the thick film's traction keeps the load through the thin cells' unit traction
-        c = g.integral(dqh) / g.integral(self._unit)
+        # the load is kept through the thin cells' unit traction
+        c = (g.integral(dqh) + g.integral(dqt)) / g.integral(self._unit)
         dq = dqt + dqh - c * self._unit
         dD = dDt + c
         return e.compliance(dq) + dD, dq, float(dD)
