@@ -86,3 +86,18 @@ def test_rigid_contact_zone_below_a_few_cells_warns():
     state = model.undeformed_state(20e-9)  # sqrt(2 R D) = 6 um against dx = 31 um
     with pytest.warns(ResolutionWarning, match="contact zone"):
         model.step(state, 1e-6)
+
+
+def test_the_unit_traction_of_a_disc_support_is_sneddons_flat_punch():
+    """FilmEquations.support_unit_traction (which keeps the load in the distributive increment)
+    on a disc: zero off the disc, a unit displacement on it, and Sneddon's punch load
+    P = 2 E* c per unit indentation (c the radius of the disc's area; 0.58% low at 20 cells
+    across the radius, 1.15% at 10: first order in the disc's staircase edge)."""
+    model = soft(cells=128)
+    e, g = model.equations, model.grid
+    disc = np.hypot(g.X, g.Y) < 20 * g.dx
+    u = e.support_unit_traction(disc, rtol=1e-10)
+    assert np.all(u[~disc] == 0.0)
+    assert np.max(np.abs(e.compliance(u)[disc] - 1.0)) < 1e-7
+    c = np.sqrt(g.integral(disc.astype(float)) / np.pi)
+    assert g.integral(u) == pytest.approx(ref.sneddon_punch_force(1.0, c, e.contact_modulus), rel=0.01)
