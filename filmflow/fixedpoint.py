@@ -175,9 +175,9 @@ class FixedPoint:
         deformation, as it must, instead of being held in place by a traction the liquid there
         cannot carry (with the film form alone, that traction made a first iterate whose
         residual in the outer film was 1e3-1e4 times the starting one). A traction carried by
-        the thin cells alone that makes dh exactly there (the scheme before commit 7c41956) is a flat-punch
-        problem, singular at the support's edge: its spike at the thin/thick interface held the
-        largest residual there and grew sharper with the grid."""
+        the thin cells alone that makes dh exactly there (the scheme before commit 7c41956) is
+        a flat-punch problem, singular at the support's edge: its spike at the thin/thick
+        interface held the largest residual there and grew sharper with the grid."""
         e, g = self.equations, self.equations.grid
         thin = self._thin
         if thin.any():
