@@ -37,6 +37,7 @@ import numpy as np
 import fipy
 
 from .amg import AssembledSolver, LinearSolveError
+from .equations import mobility
 from .state import StepResult
 
 
@@ -138,17 +139,17 @@ class FixedPoint:
         self._inv_dt.setValue(1.0 / dt)
         self.linear.assemble()
         if distributive:
-            # thin where the film's own rate dominates the elastic term at k0/2:
-            # dt M E* k^3 / 2 < 1
-            # at the wavelength max(thin_cells dx, thin_fraction L). Judged at the grid scale the
-            # thin set shrank under refinement, and at 256 and 512 cells steps of 0.1 s stalled
-            # that converged in 14 and 22 iterations with the transition at a fixed length. At
+            # thin where the film's own rate dominates the elastic term, dt M E* k^3 / 2 < 1,
+            # at the transition wavenumber k = pi / max(thin_cells dx, thin_fraction L). Judged at
+            # the grid scale the thin set shrank under refinement, and at 256 and 512 cells steps
+            # of 0.1 s stalled that converged in 14 and 22 iterations with the transition at a
+            # fixed length. At
             # L/16 a dewetting contact's whole thin film (60-300 nm) counted as thick and most
             # steps diverged or stalled and fell back to the film form (42 and 33 iterations per
             # step at 128^2 and 256^2); at L/8: 12 and 19, no fallback (squeeze: 7, 9, 16 at
             # 128^2, 256^2, 512^2 against 10, 10, 13 at L/16)
             k = np.pi / max(self.thin_cells * g.dx, self.thin_fraction * g.half_width)
-            self._thin = dt * h**3 / (12 * e.viscosity) * e.contact_modulus * k**3 / 2 < 1.0
+            self._thin = dt * mobility(h, e.viscosity) * e.contact_modulus * k**3 / 2 < 1.0
             self._unit = None
             # the traction form's local compliance 1/a_q = 4 / (E* k_q) at the domain's longest
             # wave k_q = pi / (traction_fraction L): never below the half-space's 2 / (E* k), so
