@@ -1,9 +1,9 @@
 """The coupled step's cost and iteration count against the grid (issue 10's targets 2 and 3).
 
     python benchmarks/bench_step.py [--cells 128 256 512 1024] [--steps 8] [--phase squeeze dewetting]
-                                    [--json out.json]
+                                    [--order 2] [--json out.json]
 
-Each case runs the driver (error-controlled steps, predictor, the production fixed point)
+Each case runs the driver's loop (error-controlled steps of ``--order``, predictor, the production fixed point)
 for ``--steps`` accepted steps and reports fixed-point iterations per accepted step,
 rejected steps, and the wall time per iteration split into the traction solves (elastic),
 the FiPy increment solves (assembly, AMG, GMRES), the residual (fluxes, tangential
@@ -60,7 +60,7 @@ class Timers:
         setattr(obj, name, timed)
 
 
-def measure(phase, cells, steps):
+def measure(phase, cells, steps, order=2):
     # a cost benchmark: a ResolutionWarning (the dewetting case's contact-line zone) is shown
     if phase == "squeeze":
         cfg, t_start = squeeze_config(cells), 0.0
@@ -68,14 +68,15 @@ def measure(phase, cells, steps):
         cfg, t_start = paper.small_flat_case(cells=cells, end=1.0), 0.04
     model = coupling.build_model(cfg)
     state = model.initial_state()
-    control = StepController(tolerance=cfg.time.tolerance, dt_max=cfg.time.dt_max)
+    control = StepController(tolerance=cfg.time.tolerance, dt_max=cfg.time.dt_max, order=order)
     dt = cfg.time.dt_initial
 
     def advance(state, dt, n=None, until=None, timers=None):
         taken = rejected = iterations = 0
         t_wall = time.perf_counter()
         while (n is None or taken < n) and (until is None or state.time < until):
-            r = model.step(state, dt, control.predict(state, dt))
+            base, dt_solve = control.problem(state, dt)
+            r = model.step(base, dt_solve, control.predict(state, dt))
             iterations += r.iterations
             if not r.converged:
                 rejected += 1
@@ -122,6 +123,7 @@ def main(argv=None):
     ap.add_argument("--cells", type=int, nargs="+", default=[128, 256, 512])
     ap.add_argument("--steps", type=int, default=8)
     ap.add_argument("--phase", nargs="+", default=["squeeze", "dewetting"], choices=["squeeze", "dewetting"])
+    ap.add_argument("--order", type=int, default=2, choices=[1, 2], help="1 backward Euler, 2 BDF2")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     rows = []
@@ -130,7 +132,7 @@ def main(argv=None):
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for phase in args.phase:
         for cells in args.cells:
-            r = measure(phase, cells, args.steps)
+            r = measure(phase, cells, args.steps, args.order)
             rows.append(r)
             p = {k: 1e3 * v for k, v in r["parts"].items()}
             print(f"| {phase} | {cells}^2 ({r['solved']}) | {r['t0']:.3g}-{r['t1']:.3g} | {r['steps']} ({r['rejected']}) "

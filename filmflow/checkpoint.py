@@ -28,7 +28,7 @@ import numpy as np
 
 from .diagnostics import COLUMNS
 
-FORMAT = 1
+FORMAT = 2
 _FIELDS = ("h", "p", "w", "q")
 _CONTROLLER = "controller."
 

@@ -93,12 +93,18 @@ def _with_tolerance(config, tolerance):
     return dataclasses.replace(config, solver=dataclasses.replace(config.solver, tolerance=float(tolerance)))
 
 
-def _replay(model, initial, dts, stats=None):
-    """Step ``model`` from ``initial`` through ``dts``; stops at the first failed step."""
+def _replay(model, initial, dts, order, stats=None):
+    """Step ``model`` from ``initial`` through ``dts`` by the backward differences of ``order``
+    (the driver's: the same base states, from this trajectory's own history); stops at the
+    first failed step."""
+    from .stepcontrol import StepController
+
     out, state, failure = [], initial, None
+    control = StepController(order=order)
     for dt in dts:
         t0 = _time.perf_counter()
-        result = model.step(state, dt)
+        base, dt_solve = control.problem(state, dt)
+        result = model.step(base, dt_solve, state)
         wall = _time.perf_counter() - t0
         if not result.converged:
             failure = f"t = {state.time:.6g} s, dt = {dt:.3g} s: {result.message}"
@@ -107,6 +113,7 @@ def _replay(model, initial, dts, stats=None):
         if stats is not None:
             entry["stats"] = dict(stats())
         out.append(entry)
+        control.accept(state)
         state = result.state
     return out, failure
 
@@ -154,11 +161,15 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
         if k < len(accepted) and entry["result"].state.time == accepted[k]:
             seq.append(entry)
             k += 1
-    dts = [s["dt"] for s in seq]
+    # the true steps (the recorder saw the backward-Euler problems' dt_eff)
+    dts = list(np.diff([summary.rows[0]["time"]] + [s["result"].state.time for s in seq]))
+    for entry, dt in zip(seq, dts):
+        entry["dt"] = dt
 
     # 2. the monolithic reference over the same steps
     mono = MonolithicFilm(build_model(config), tolerance=ref_tol, **(monolithic_options or {}))
-    mono_steps, mono_failure = _replay(mono, mono.initial_state(), dts, stats=lambda: mono.last_stats)
+    mono_steps, mono_failure = _replay(mono, mono.initial_state(), dts, config.time.order,
+                                       stats=lambda: mono.last_stats)
     n = len(mono_steps)
     grid, force = seq_model.grid, seq_model.force
     rel_h, rel_load = _differences(grid, force, seq[:n], mono_steps)
@@ -209,7 +220,7 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     for tol in tolerances:
         model = build_model(_with_tolerance(config, tol))
         count = _count_linear(model)
-        steps, failure = _replay(model, model.initial_state(), dts[:n])
+        steps, failure = _replay(model, model.initial_state(), dts[:n], config.time.order)
         dh, dl = _differences(grid, force, steps, mono_steps)
         sweep.append({"tolerance": tol, "steps": len(steps), "failure": failure,
                           "max_rel_diff_h": max(dh) if dh else None, "max_rel_diff_load": max(dl) if dl else None,

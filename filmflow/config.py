@@ -236,6 +236,8 @@ class TimeConfig(_Section):
     dt_max: float = _param(1.0, "s", "largest step", low=0)
     tolerance: float = _param(1e-3, "", "local time-stepping error per step, relative to the film thickness "
                               "(sets the step size)", low=0, high=1, high_open=True)
+    order: int = _param(2, "", "order of the backward-difference time integrator: 1 backward Euler, 2 BDF2 "
+                        "(second order; the first two steps are backward Euler)", low=1, low_open=False, high=2)
     max_retries: int = _param(8, "", "retries of one step (each half as long) before the run stops with an "
                               "error", low=1, low_open=False)
     stop_at_edge: bool = _param(False, "", "end the run when the dry spot reaches the contact-spot edge "

@@ -7,7 +7,9 @@ Film (paper eq 2, substrate at rest)::
 
 Elastomer (quasi-static, docs/model.md section 4): ``h = g0 + D + w``, ``w = G q`` with
 ``g0 = r^2/(2R) - z_topo``, ``q = p_f + Pi(h)``, and the apex height D carries the load,
-``integral q dA = F``. Time stepping is backward Euler; the nonlinear step is the sequential
+``integral q dA = F``. Time stepping is by backward differences (BDF2 by default,
+filmflow.stepcontrol), each step posed as a backward-Euler problem from a base state
+(``step(base, dt_eff)``); the nonlinear step is the sequential
 fixed point of filmflow.fixedpoint (the monolithic Newton reference, filmflow.monolithic,
 solves the same equations). The rigid limit (``rigid = True``) has no elastomer:
 ``h = D + g0`` and only D evolves.
@@ -130,7 +132,8 @@ class CoupledFilm:
 
     # ---------------------------------------------------------------- the step
     def step(self, state, dt, guess=None):
-        """Advance ``state`` by one backward-Euler step of ``dt`` (s); ``guess`` (a FilmState,
+        """Solve one backward-Euler problem of ``dt`` (s) from ``state`` (a BDF2 step's base
+        state and dt_eff: filmflow.stepcontrol.StepController.problem); ``guess`` (a FilmState,
         e.g. the step controller's predictor) starts the iteration. A pure function of its
         arguments: no solver state is carried from one step to the next."""
         # one BLAS thread: the step's vector operations are small, and OpenBLAS threads

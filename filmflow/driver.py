@@ -2,10 +2,11 @@
 step, asks filmflow.diagnostics for a row after every accepted step and hands rows and
 snapshots to a writer (filmflow.io.RunWriter, or None to keep nothing on disk).
 
-Step-size control (filmflow.stepcontrol.StepController): the step is set by a local error
-estimate (backward Euler against the linear extrapolation of the last two states), relative
-to the film thickness and kept below ``time.tolerance``; the same extrapolation is the
-predictor each step starts from. A step the solver could not do (no convergence, a failed
+Time integration and step-size control (filmflow.stepcontrol.StepController): BDF2 (or
+backward Euler, ``time.order``), each step handed to ``model.step`` as a backward-Euler
+problem from a base state; the step is set by a local error estimate (Milne's device against
+the extrapolation through the last states), relative to the film thickness and kept below
+``time.tolerance``; the same extrapolation is the predictor each step starts from. A step the solver could not do (no convergence, a failed
 linear solve, an exception inside the step, non-finite fields) is retried half as long.
 Steps never exceed ``time.dt_max`` nor overshoot ``time.end``. The run gives up, as a
 failure, when one step has been retried ``time.max_retries`` times in a row (the step is
@@ -106,7 +107,7 @@ def _finite(state):
 
 def controller_for(config):
     """The StepController of a configuration's ``[time]`` section."""
-    return StepController(tolerance=config.time.tolerance, dt_max=config.time.dt_max)
+    return StepController(tolerance=config.time.tolerance, dt_max=config.time.dt_max, order=config.time.order)
 
 
 def run(model, writer=None, progress=False, control=None, stream=None, checkpoint=None, checkpoint_every=None):
@@ -203,8 +204,9 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                     dt_try = remaining
                 where = f"at t = {state.time:.6g} s (step {summary.steps + 1}, dt = {dt_try:.3g} s)"
                 guess = control.predict(state, dt_try)
+                base, dt_solve = control.problem(state, dt_try)
                 try:
-                    result = model.step(state, dt_try, guess)
+                    result = model.step(base, dt_solve, guess)
                     ok = result.converged and _finite(result.state)
                     reason = result.message or ("non-finite values in the new state" if result.converged
                                                 else f"no convergence in {result.iterations} iterations "
@@ -241,10 +243,14 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                         continue
                     retries = 0
                     control.accept(state)
-                    state = new
+                    previous, state = state, new
                     summary.steps += 1
                     summary.final_state = state
-                    outflow += float(result.outflow)
+                    # the solver's outflow is that of (h - h_base)/dt_eff; the base's own
+                    # departure from the old state is the multistep formula's share
+                    share = 0.0 if base is previous else model.grid.integral(base.h - previous.h)
+                    result = dataclasses.replace(result, dt=dt_try, outflow=float(result.outflow) - share)
+                    outflow += result.outflow
                     record(state, result)
                     if summary.steps % cfg.output.every == 0:
                         snapshot(state, summary.steps)

@@ -230,6 +230,10 @@ class FixedPoint:
         if guess is not None and not (h > 0).all():
             q, apex = state.q.copy(), float(state.apex)
             h, w = e.thickness(q, apex)
+        if not (h > 0).all():
+            # a BDF2 base state (a combination of two states) need not be a film
+            return StepResult(e.state(t_step, h, q, w, apex), dt, False, 0, np.inf,
+                              message="no positive film to start the iteration from (guess and base state)")
 
         def failed(message, it, residual):
             last = e.state(t_step, h, q, w, apex)
@@ -372,7 +376,8 @@ class RigidSecant:
                           ResolutionWarning, stacklevel=4)
 
     def step(self, state, dt, guess=None):
-        """One step of ``dt`` (s); ``guess`` (a FilmState) supplies the second secant point."""
+        """One step of ``dt`` (s) from ``state``; ``guess`` (a FilmState) supplies the second
+        secant point (the first if the base apex of a BDF2 step lies below the substrate top)."""
         d_old = state.apex
         force = self.equations.force
 
@@ -387,11 +392,16 @@ class RigidSecant:
 
         try:
             d0 = d_old
+            if not d0 > self.ceiling:
+                if guess is None or not guess.apex > self.ceiling:
+                    return failed(f"the step's base apex {d0:.3g} m lies below the substrate top "
+                                  f"{self.ceiling:.3g} m and no guess above it was given", 0, np.inf)
+                d0 = guess.apex
             f0, *_ = f(d0)
             # second secant point: the predictor, else explicit Euler, kept above the substrate
-            d1 = guess.apex if guess is not None and guess.apex != d_old else d_old - f0
+            d1 = guess.apex if guess is not None and guess.apex != d0 else d0 - f0
             if not d1 > self.ceiling:
-                d1 = self.ceiling + 0.5 * (d_old - self.ceiling)
+                d1 = self.ceiling + 0.5 * (d0 - self.ceiling)
         except LinearSolveError as err:
             return failed(str(err), 0, np.inf)
         for it in range(1, self.max_iterations + 1):

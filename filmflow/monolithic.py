@@ -220,22 +220,23 @@ class MonolithicFilm:
 
     # ---------------------------------------------------------------- the step
     def step(self, state, dt, guess=None):
-        """Advance ``state`` by one backward-Euler step of ``dt`` (s), solved by Newton
-        (``guess`` is accepted for the driver's interface and not used: Newton starts from
-        the old state, so the reference does not depend on the predictor)."""
+        """Advance ``state`` by one backward-Euler step of ``dt`` (s), solved by Newton from
+        ``guess`` (a FilmState) if given, else from ``state`` (a BDF2 step's base state is a
+        combination of two states and need not be a film: filmflow.compare starts Newton from
+        the last accepted state, so that the reference does not depend on the predictor)."""
         with threadpool_limits(limits=1, user_api="blas"):
             if self.model.rigid:
-                return self._rigid_step(state, dt)
-            return self._newton_step(state, dt)
+                return self._rigid_step(state, dt, state if guess is None else guess)
+            return self._newton_step(state, dt, state if guess is None else guess)
 
-    def _newton_step(self, state, dt):
+    def _newton_step(self, state, dt, start):
         m, g = self.model, self.model.grid
         t0 = _time.perf_counter()
         ctx = {"h_old": state.h, "dt": dt, "jvps": 0, "krylov": 0, "precon_iterations": 0, "precon_solves": 0,
                    "u_old": m.tangential_displacement(state.q) if m.surface_velocity else None}
-        self._length = float(np.sqrt(np.mean(state.h**2)))
+        self._length = float(np.sqrt(np.mean(start.h**2)))
         self._q_guess = None
-        it = self._evaluate(state.h.copy(), float(state.apex), ctx)
+        it = self._evaluate(start.h.copy(), float(start.apex), ctx)
         history, loads, etas, steps = [it["residual"]], [it["load"]], [], []
         previous_norm, eta = None, 1e-2
 
@@ -300,10 +301,11 @@ class MonolithicFilm:
                     f"{it['residual']:.2e}, load {it['load']:.1e}, tolerance {self.tolerance:.1e})", it)
 
     # ---------------------------------------------------------------- rigid sphere
-    def _rigid_step(self, state, dt):
-        """Newton on ``f(D) = D - D_n - dt F / Phi(D)``, ``Phi'`` by a forward difference."""
+    def _rigid_step(self, state, dt, start):
+        """Newton on ``f(D) = D - D_n - dt F / Phi(D)`` from ``start.apex``, ``Phi'`` by a
+        forward difference."""
         m = self.model
-        d_old, d = state.apex, state.apex
+        d_old, d = state.apex, start.apex
         history = []
         t0 = _time.perf_counter()
         for k in range(self.max_iterations + 1):

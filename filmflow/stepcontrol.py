@@ -1,25 +1,41 @@
-"""Step-size control by a local error estimate, and the predictor that starts each step.
+"""Time integration by backward differences (BDF1 = backward Euler, or BDF2), the step-size
+control by a local error estimate, and the predictor that starts each step.
 
-Backward Euler has the local error ``+(dt^2/2) h''``. With the last two accepted states, the
-linear extrapolation ``h_pred = h_n + dt (h_n - h_{n-1}) / dt_{n-1}`` has the error
-``-dt (dt + dt_{n-1}) h'' / 2``, so their difference is ``dt (2 dt + dt_{n-1}) h'' / 2`` and
-(Milne's device)
+**The step as one backward-Euler problem.** Variable-step BDF2 from ``h_{n-1}`` (at
+``t_{n-1}``) and ``h_n`` to ``t_{n+1} = t_n + dt``, with ``w = dt / (t_n - t_{n-1})``, is
 
-    err = dt / (2 dt + dt_{n-1}) * (h_{n+1} - h_pred)
+    (h_{n+1} - h*) / dt_eff = f(h_{n+1}),   h* = [(1 + w)^2 h_n - w^2 h_{n-1}] / (1 + 2 w),
+    dt_eff = dt (1 + w) / (1 + 2 w)
 
-estimates the step's local error. Its size is measured relative to the local film thickness,
-``E = RMS(err / h)`` (the thin film in the contact matters as much as the thick outer film).
-A step with ``E <= tolerance`` is accepted; the next step is
-``dt * clip(safety (tolerance / E)^(1/2), shrink_limit, grow_limit)``; a step with a larger
-error is retried with that factor. The first step (no history) is accepted and grows by
-``first_growth``. A step the solver could not do is retried ``shrink`` times shorter, and
+which is a backward-Euler step of ``dt_eff`` from the *base* state ``h*``. Every field of the
+base (h, q, D, ...) is the same combination of the last two states, so the solvers (the fixed
+point, the Newton reference, the rigid secant) solve backward-Euler problems only and the
+film's ``v_e = (u - u*)/dt_eff`` is BDF2's derivative of the surface displacement too
+(``u`` is linear in q). BDF2 is L-stable (at constant steps) and zero-stable for
+``w < 1 + sqrt(2)`` (``grow_limit`` = 2 keeps it). The first step is backward Euler
+(no history), the second too (its error estimate needs one previous state, BDF2's two).
+
+**Error estimate (Milne's device).** For a scheme of order k, the local error of the new
+state and the error of the degree-k extrapolation ``P_k`` through the last k + 1 states are
+both ``C y^(k+1)`` with the constants of the interpolation error:
+
+    BDF_k:     h_{n+1} - y(t_{n+1}) = dt_eff prod_{i=1..k} (t_{n+1} - t_{n+1-i}) y^(k+1) / (k+1)!
+    predictor: y(t_{n+1}) - P_k     =        prod_{i=0..k} (t_{n+1} - t_{n-i})  y^(k+1) / (k+1)!
+
+so that ``err = dt_eff / (dt_eff + t_{n+1} - t_{n-k}) (h_{n+1} - P_k)`` (k = 1: the familiar
+``dt / (2 dt + dt_{n-1})``; k = 2 at constant steps: 2/11). Its size is measured relative to
+the local film thickness, ``E = RMS(err / h)`` (the thin film in the contact matters as much
+as the thick outer film). A step with ``E <= tolerance`` is accepted; the next step is
+``dt * clip(safety (tolerance / E)^(1/(k+1)), shrink_limit, grow_limit)``; a step with a
+larger error is retried with that factor. The first step (no history) is accepted and grows
+by ``first_growth``. A step the solver could not do is retried ``shrink`` times shorter, and
 the steps after it stay below the failed size (a ceiling that rises by ``ceiling_growth`` per
 accepted step): without it the accuracy control asked for the failed size again at once and
 every second attempt failed (113 of 253 attempts in a soft squeeze).
 
-The same extrapolation (of q and D, which the traction-form fixed point iterates on, and
-of h) is the predictor each step starts from: it cuts the fixed-point iterations and keeps
-the step a pure function of (state, dt, guess).
+The same extrapolation (of every field: the fixed point iterates on q and D) is the predictor
+each step starts from: it cuts the fixed-point iterations and keeps the step a pure function
+of (state, dt, guess).
 """
 
 import math
@@ -29,14 +45,29 @@ import numpy as np
 
 from .state import FilmState
 
+_FIELDS = ("h", "p", "w", "q")
+
+
+def _combine(time, weights, states):
+    """The FilmState ``sum_i weights[i] states[i]`` (every field) at ``time``."""
+    fields = {name: sum(c * getattr(s, name) for c, s in zip(weights, states)) for name in _FIELDS}
+    return FilmState(time, apex=float(sum(c * s.apex for c, s in zip(weights, states))), **fields)
+
+
+def extrapolation_weights(times, t):
+    """Lagrange weights of the polynomial through ``times`` evaluated at ``t``."""
+    return [math.prod((t - tj) / (ti - tj) for j, tj in enumerate(times) if j != i) for i, ti in enumerate(times)]
+
 
 @dataclass
 class StepController:
-    """Error-controlled step size (see the module docstring). ``tolerance``: the local error
-    per step, relative to the film thickness; ``dt_max`` the largest step (s)."""
+    """Error-controlled backward differences (see the module docstring). ``tolerance``: the
+    local error per step, relative to the film thickness; ``dt_max`` the largest step (s);
+    ``order`` 1 (backward Euler) or 2 (BDF2)."""
 
     tolerance: float = 1e-3
     dt_max: float = math.inf
+    order: int = 2
     safety: float = 0.9
     grow_limit: float = 2.0
     shrink_limit: float = 0.2
@@ -47,53 +78,84 @@ class StepController:
     def __post_init__(self):
         if not 0 < self.tolerance < 1:
             raise ValueError(f"time.tolerance must lie in (0, 1), got {self.tolerance!r}")
+        if self.order not in (1, 2):
+            raise ValueError(f"the time-stepping order must be 1 (backward Euler) or 2 (BDF2), got {self.order!r}")
         if not (0 < self.shrink < 1 and 0 < self.shrink_limit < 1 <= self.grow_limit and 0 < self.safety <= 1):
             raise ValueError(f"StepController needs 0 < shrink, shrink_limit < 1 <= grow_limit and "
                              f"0 < safety <= 1, got {self}")
-        self.previous = None  # (time, h, q, apex) of the accepted state before the current one
+        if self.order == 2 and self.grow_limit >= 1 + math.sqrt(2):
+            raise ValueError(f"BDF2 is zero-stable for step ratios below 1 + sqrt(2); grow_limit = "
+                             f"{self.grow_limit!r} is not")
+        self.history = []  # accepted states before the current one, oldest first (at most `order`)
         self.last_error = None
+        self.last_order = 0
         self.ceiling = math.inf  # below the last step the solver failed on
 
-    # ---------------------------------------------------------------- predictor
+    def step_order(self):
+        """The order k of the next step's error estimate: 0 on the first step (no estimate),
+        then 1, then ``order``. The step is BDF2 when k = 2, else backward Euler."""
+        return min(self.order, len(self.history))
+
+    # ---------------------------------------------------------------- the step problem
+    def problem(self, state, dt):
+        """(base, dt_eff): the step of ``dt`` from ``state`` as the backward-Euler problem
+        ``(h - h_base) / dt_eff = f(h)`` (the base at ``t_{n+1} - dt_eff``)."""
+        if self.step_order() < 2:
+            return state, dt
+        previous = self.history[-1]
+        w = dt / (state.time - previous.time)
+        dt_eff = dt * (1 + w) / (1 + 2 * w)
+        a, b = (1 + w) ** 2 / (1 + 2 * w), w**2 / (1 + 2 * w)
+        return _combine(state.time + dt - dt_eff, (a, -b), (state, previous)), dt_eff
+
     def predict(self, state, dt):
-        """The linear extrapolation of ``state`` to ``state.time + dt`` (a FilmState), or None
-        without history."""
-        if self.previous is None:
+        """The extrapolation of ``state`` to ``state.time + dt`` through the last
+        ``step_order() + 1`` states (a FilmState), lowered in degree until the film stays
+        positive; None without history."""
+        k = self.step_order()
+        if k == 0:
             return None
-        t0, h0, q0, d0 = self.previous
-        s = dt / (state.time - t0)
-        return FilmState(state.time + dt, state.h + s * (state.h - h0), state.p, state.w,
-                         state.q + s * (state.q - q0), state.apex + s * (state.apex - d0))
+        for degree in range(k, 0, -1):
+            states = self.history[-degree:] + [state]
+            t = state.time + dt
+            guess = _combine(t, extrapolation_weights([s.time for s in states], t), states)
+            if (guess.h > 0).all():
+                return guess
+        return state
 
     # ---------------------------------------------------------------- error and step size
     def error(self, state, new):
         """``E = RMS(err / h)`` for the step from ``state`` to ``new``, or None without history."""
-        if self.previous is None:
+        k = self.step_order()
+        if k == 0:
             return None
-        t0, h0, _, _ = self.previous
-        dt, dt_prev = new.time - state.time, state.time - t0
-        predicted = state.h + dt / dt_prev * (state.h - h0)
-        err = dt / (2 * dt + dt_prev) * (new.h - predicted)
+        states = self.history[-k:] + [state]
+        weights = extrapolation_weights([s.time for s in states], new.time)
+        predicted = sum(c * s.h for c, s in zip(weights, states))
+        dt = new.time - state.time
+        dt_eff = self.problem(state, dt)[1]
+        err = dt_eff / (dt_eff + new.time - states[0].time) * (new.h - predicted)
         return float(np.sqrt(np.mean((err / new.h) ** 2)))
 
-    def factor(self, error):
-        """The step-size factor for a step with local error ``error``."""
+    def factor(self, error, order=1):
+        """The step-size factor for a step of ``order`` with local error ``error``."""
         if error is None:
             return self.first_growth
         if error == 0:
             return self.grow_limit
-        return min(self.grow_limit, max(self.shrink_limit, self.safety * math.sqrt(self.tolerance / error)))
+        ratio = self.safety * (self.tolerance / error) ** (1.0 / (order + 1))
+        return min(self.grow_limit, max(self.shrink_limit, ratio))
 
     def judge(self, state, new, dt):
         """(accepted, next dt) for a converged step of ``dt`` from ``state`` to ``new``."""
         error = self.error(state, new)
-        self.last_error = error
+        self.last_error, self.last_order = error, self.step_order()
         accepted = error is None or error <= self.tolerance
-        return accepted, min(dt * self.factor(error), self.dt_max, self.ceiling)
+        return accepted, min(dt * self.factor(error, self.last_order), self.dt_max, self.ceiling)
 
     def accept(self, state):
         """Record ``state`` (the state a step started from) as history for the next step."""
-        self.previous = (state.time, state.h.copy(), state.q.copy(), float(state.apex))
+        self.history = (self.history + [state.copy()])[-self.order:]
         self.ceiling *= self.ceiling_growth
 
     def failed(self, dt):
@@ -105,18 +167,19 @@ class StepController:
     def state_dict(self):
         """The controller's state (plain floats and arrays) for a checkpoint."""
         d = {"last_error": -1.0 if self.last_error is None else float(self.last_error),
-             "ceiling": float(self.ceiling)}
-        if self.previous is not None:
-            t0, h0, q0, d0 = self.previous
-            d.update(previous_time=t0, previous_h=h0, previous_q=q0, previous_apex=d0)
+             "ceiling": float(self.ceiling), "order": self.order, "history_length": len(self.history)}
+        for i, s in enumerate(self.history):
+            d.update({f"history{i}_time": float(s.time), f"history{i}_apex": float(s.apex)})
+            d.update({f"history{i}_{name}": getattr(s, name) for name in _FIELDS})
         return d
 
     def load_state_dict(self, d):
         """Restore what state_dict returned."""
+        if int(d.get("order", self.order)) != self.order:
+            raise ValueError(f"the checkpoint's time-stepping order is {d['order']}, this controller's "
+                             f"{self.order}")
         self.last_error = None if d.get("last_error", -1.0) < 0 else float(d["last_error"])
         self.ceiling = float(d.get("ceiling", math.inf))
-        if "previous_time" in d:
-            self.previous = (float(d["previous_time"]), np.array(d["previous_h"]), np.array(d["previous_q"]),
-                             float(d["previous_apex"]))
-        else:
-            self.previous = None
+        self.history = [FilmState(float(d[f"history{i}_time"]), apex=float(d[f"history{i}_apex"]),
+                                  **{name: np.array(d[f"history{i}_{name}"]) for name in _FIELDS})
+                        for i in range(int(d.get("history_length", 0)))]

@@ -31,7 +31,7 @@ class ExponentialDecayDouble:
         x = -config.domain.half_width + (np.arange(n) + 0.5) * dx
         X, Y = np.meshgrid(x, x, indexing="ij")
         self.grid = SimpleNamespace(x=x, y=x.copy(), X=X, Y=Y, dx=dx, dy=dx, cell_area=dx * dx, weight=1.0,
-                                    symmetry="none", shape=(n, n))
+                                    symmetry="none", shape=(n, n), integral=lambda a: float(np.sum(a)) * dx * dx)
         self.topography = np.zeros((n, n))
         self.calls = []
 
@@ -59,17 +59,19 @@ def config(**time):
     return Config.from_dict({"time": t, "output": {"every": 7}})
 
 
-def test_reaches_end_time_exactly_with_growing_bounded_steps(tmp_path):
-    model = ExponentialDecayDouble(config())
+@pytest.mark.parametrize("order", [1, 2])
+def test_reaches_end_time_exactly_with_growing_bounded_steps(tmp_path, order):
+    model = ExponentialDecayDouble(config(order=order))
     with RunWriter(tmp_path, model.config) as w:
         s = run(model, w)
     assert s.status == "completed" and s.final_state.time == pytest.approx(1.0, rel=1e-12)
-    dts = np.array([dt for _, dt in model.calls])
-    assert dts.max() <= 0.05 and dts[0] == 1e-4 and dts[5] > dts[0]
-    # implicit Euler product of the accepted steps
-    expected = 1e-6 * np.prod(1 / (1 + dts / model.tau))
-    assert s.final_state.h.mean() == pytest.approx(expected, rel=1e-12)
-    assert s.steps == len(dts) and s.rejected == 0 and len(s.rows) == s.steps + 1
+    dts = np.diff([r["time"] for r in s.rows])
+    assert dts.max() <= 0.05 * (1 + 1e-12) and dts[0] == 1e-4 and dts[5] > dts[0]
+    if order == 1:
+        # implicit Euler product of the accepted steps
+        expected = 1e-6 * np.prod(1 / (1 + dts / model.tau))
+        assert s.final_state.h.mean() == pytest.approx(expected, rel=1e-12)
+    assert s.steps == len(model.calls) and s.rejected == 0 and len(s.rows) == s.steps + 1
     d = read_diagnostics(tmp_path)
     assert len(d["time"]) == s.steps + 1 and d["time"][0] == 0
     # liquid is conserved: volume + cumulative outflow = initial volume
@@ -85,7 +87,7 @@ def test_reaches_end_time_exactly_with_growing_bounded_steps(tmp_path):
 def test_non_converged_steps_are_retried_shorter():
     # a loose time tolerance asks for steps the solver cannot do
     model = ExponentialDecayDouble(config(), dt_converge=0.01)
-    s = run(model, control=StepController(tolerance=0.5, dt_max=0.05))
+    s = run(model, control=StepController(tolerance=0.5, dt_max=0.05, order=1))
     assert s.status == "completed" and s.rejected > 0
     accepted = np.diff([r["time"] for r in s.rows])
     assert accepted.max() <= 0.01 * (1 + 1e-12)
@@ -111,13 +113,19 @@ def test_local_error_estimate_matches_backward_euler_error():
         assert c.error(state, new) == pytest.approx(true, rel=5 * dt / tau)
 
 
-def test_tighter_time_tolerance_gives_smaller_global_error_and_more_steps():
+def adaptive_decay(tolerances, order):
+    """(global relative errors, accepted steps) of the double's decay to t = 0.5 s = 5 tau."""
     errors, steps = [], []
-    for tol in (1e-3, 1e-5):
+    for tol in tolerances:
         model = ExponentialDecayDouble(config(end=0.5, dt_max=1.0))
-        s = run(model, control=StepController(tolerance=tol))
+        s = run(model, control=StepController(tolerance=tol, order=order))
         errors.append(abs(s.final_state.h.mean() / (1e-6 * math.exp(-0.5 / model.tau)) - 1))
         steps.append(s.steps)
+    return errors, steps
+
+
+def test_tighter_time_tolerance_gives_smaller_global_error_and_more_steps_backward_euler():
+    errors, steps = adaptive_decay((1e-3, 1e-5), order=1)
     # backward Euler with the local error held at tol: steps ~ 1/sqrt(tol); on a decaying
     # solution the local errors add up, so the global error is about (steps x tol): the
     # estimate is of leading order and is taken from the numerical history (measured 1.17 tol
@@ -125,6 +133,57 @@ def test_tighter_time_tolerance_gives_smaller_global_error_and_more_steps():
     assert steps[1] > 5 * steps[0] and errors[1] < errors[0] / 5
     for tol, error, n in zip((1e-3, 1e-5), errors, steps):
         assert 0.3 * n * tol <= error <= 1.5 * n * tol
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_local_error_estimate_is_exact_on_a_polynomial_of_the_next_degree(order):
+    # y' = f(t) for y = t^(k+1): y^(k+1) is constant and f does not depend on y, so both the
+    # scheme's local error and the predictor's are exactly their interpolation-error terms and
+    # Milne's estimate must equal the true local error to round-off (unequal steps on purpose)
+    shape = (3, 2)
+    k = order
+
+    def exact(t):
+        return FilmState(t, np.full(shape, t ** (k + 1)), *(np.zeros(shape),) * 3, apex=0.0)
+
+    c = StepController(tolerance=1e-3, order=order)
+    times = [1.0, 1.1, 1.25][-k - 1:]
+    for t in times[:-1]:
+        c.accept(exact(t))
+    state, dt = exact(times[-1]), 0.2
+    assert c.step_order() == k
+    base, dt_eff = c.problem(state, dt)
+    t_new = state.time + dt
+    assert base.time + dt_eff == pytest.approx(t_new, rel=1e-14)
+    new_h = base.h + dt_eff * (k + 1) * t_new**k  # the backward-difference step, exactly
+    new = FilmState(t_new, new_h, *(np.zeros(shape),) * 3, apex=0.0)
+    true = abs(new_h[0, 0] - t_new ** (k + 1)) / new_h[0, 0]
+    assert true > 1e-4  # a real error to estimate
+    assert c.error(state, new) == pytest.approx(true, rel=1e-9)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_global_error_at_fixed_steps_converges_at_the_schemes_order(order):
+    # dh/dt = -h/tau to t = 10 tau at three fixed steps: the error falls 2^order per halving
+    # (the first two steps are backward Euler even for BDF2: their O(dt^2) local error
+    # keeps the global error second order)
+    errors = []
+    for dt in (0.01, 0.005, 0.0025):
+        model = ExponentialDecayDouble(config(end=1.0, dt_initial=dt, dt_max=dt))
+        s = run(model, control=StepController(tolerance=0.99, dt_max=dt, order=order))
+        assert s.rejected == 0 and np.allclose(np.diff([r["time"] for r in s.rows]), dt)
+        errors.append(abs(s.final_state.h.mean() / (1e-6 * math.exp(-1.0 / model.tau)) - 1))
+    # measured 2.19 (order 1) and 4.19 (order 2) for the finer pair
+    assert errors[1] / errors[2] == pytest.approx(2**order, rel=0.15)
+
+
+def test_bdf2_steps_grow_as_the_cube_root_of_the_tolerance():
+    errors, steps = adaptive_decay((1e-3, 1e-6), order=2)
+    # local error ~ dt^3: 1000x tighter asks for 10x more steps (backward Euler: 32x); measured
+    # 41 and 323 (the start-up steps weigh more in the short run), so the bounds 6-12
+    assert 6 < steps[1] / steps[0] < 12
+    for tol, error, n in zip((1e-3, 1e-6), errors, steps):
+        assert 0.3 * n * tol <= error <= 1.5 * n * tol  # measured 0.94 and 1.28 n tol
 
 
 @pytest.mark.parametrize("kind, words", [
