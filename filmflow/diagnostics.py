@@ -236,10 +236,22 @@ def nucleation_time(rows):
 
 
 def edge_time(rows):
-    """Time (s) of the first row where the dry spot reaches the edge of the contact spot
-    (``max(r_cl_axis, r_cl_diagonal) >= contact_radius``), or None."""
-    return next((r["time"] for r in rows
-                 if r["A_dry"] > 0 and max(r["r_cl_axis"], r["r_cl_diagonal"]) >= r["contact_radius"] > 0), None)
+    """Time (s) at which the dry spot reaches the edge of the contact spot,
+    ``f = max(r_cl_axis, r_cl_diagonal) - contact_radius = 0``, or None: linear in time between
+    the first row with ``f >= 0`` and the row before it when that one already has a dry spot
+    (else the first row's time). Taking the first row's time alone put t_edge up to one step
+    late: 2-4% at the 0.02-0.05 s steps of a dewetting run's end."""
+    def gap(r):
+        return max(r["r_cl_axis"], r["r_cl_diagonal"]) - r["contact_radius"]
+
+    for k, r in enumerate(rows):
+        if r["A_dry"] > 0 and r["contact_radius"] > 0 and gap(r) >= 0:
+            before = rows[k - 1] if k > 0 else None
+            if before is None or not (before["A_dry"] > 0 and before["contact_radius"] > 0):
+                return r["time"]
+            f0, f1 = gap(before), gap(r)
+            return before["time"] + (r["time"] - before["time"]) * (-f0) / (f1 - f0)
+    return None
 
 
 def anisotropy(rows, pillar_height, levels=ANISOTROPY_LEVELS):

@@ -128,14 +128,15 @@ def test_contact_radius_nan_when_pressure_fills_the_domain():
 
 
 def test_dewetting_summary_times_and_anisotropy_from_rows():
-    # a spot nucleating at t = 1 s, r_axis = 10 um/s (t - 1), r_diag = r_axis / 1.2, contact radius 70 um
+    # a spot nucleating at t = 1 s, r_axis = 10 um/s (t - 1), r_diag = r_axis / 1.2, contact
+    # radius 68 um: the spot reaches it at t = 7.8 s, between the rows at 7.5 and 8 s
     rows = []
     for t in np.arange(0, 8.51, 0.5):
         r = max(0.0, 10e-6 * (t - 1))
         rows.append(dict(time=float(t), A_dry=np.pi * r**2, r_cl_axis=r, r_cl_diagonal=r / 1.2,
-                         contact_radius=70e-6))
+                         contact_radius=68e-6))
     out = dg.dewetting_summary(rows, pillar_height=1e-6)
-    assert out["t_nuc"] == 1.5 and out["t_edge"] == 8.0
+    assert out["t_nuc"] == 1.5 and out["t_edge"] == pytest.approx(7.8, rel=1e-12)
     assert out["anisotropy"]["20"] == pytest.approx(1.2) and out["anisotropy"]["60"] == pytest.approx(1.2)
     assert out["anisotropy"]["80"] is None and out["anisotropy"]["100"] is None
     assert list(out["anisotropy"]) == ["20", "40", "60", "80", "100"]
