@@ -166,6 +166,19 @@ class FilmEquations:
             raise RuntimeError(f"support unit traction: conjugate gradients did not reach rtol = {rtol:g}")
         return mask * x.reshape(shape)
 
+    def carrying_the_load(self, q, apex):
+        """(q, D) moved to carry the load exactly, the film unchanged: the free half-space
+        trades ``delta`` of apex height for ``-delta`` times the unit traction (``G u = 1``),
+        ``delta = (integral q dA - F) / integral u dA``; the periodic one adds the uniform
+        traction that makes up the difference (it moves no surface). The schemes keep the load
+        of their starting iterate, and a predictor extrapolating the last states amplifies
+        their round-off polynomially (measured 1e-14 -> 9e-9 of F over a 70-step run)."""
+        g = self.grid
+        if self.operator_name == "free":
+            delta = (g.integral(q) - self.force) / self.unit_load
+            return q - delta * self.unit_traction, float(apex + delta)
+        return q + self.mean_traction - float(g.unfold(q).mean()), float(apex)
+
     def load_error(self, q):
         """``(integral q dA - F) / F``: zero when the elastomer carries the load."""
         return (self.grid.integral(q) - self.force) / self.force
@@ -206,8 +219,8 @@ class FilmEquations:
                               value=np.stack([grid.to_fipy((a - b) / dt) for a, b in zip(u, u_old)]))
         vf = v.faceValue.value.copy()
         if grid.mirror_faces is not None:
-            vf[0, grid.mesh.facesLeft.value] = 0.0
-            vf[1, grid.mesh.facesBottom.value] = 0.0
+            vf[0, grid.faces_left] = 0.0
+            vf[1, grid.faces_bottom] = 0.0
         self.set_thickness(h)
         flux = fipy.FaceVariable(mesh=grid.mesh, rank=1, value=vf) * self._h.faceValue / 2
         return grid.from_fipy(flux.divergence.value)

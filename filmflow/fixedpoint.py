@@ -43,26 +43,37 @@ from .state import StepResult
 
 class Anderson:
     """Anderson mixing (type II) of x -> x + f over ``depth`` iterates; the least squares is
-    taken on ``fw``, a weighted image of f (here the relative change of h)."""
+    taken on ``fw``, a weighted image of f (here the relative change of h).
+
+    The differences of successive iterates are kept as columns of preallocated arrays, the
+    oldest overwritten (the least squares does not depend on the columns' order), and the
+    least squares is solved by pivoted QR: stacking the history anew in every iteration and
+    the SVD-based solver were 10% of a 512^2 dewetting iteration (measured)."""
 
     def __init__(self, depth):
         self.depth = depth
-        self.xs, self.fs, self.ws = [], [], []
+        self.last = None
+        self.count = 0
 
     def __call__(self, x, f, fw):
-        self.xs.append(x.copy())
-        self.fs.append(f.copy())
-        self.ws.append(fw.ravel().copy())
-        if len(self.xs) > self.depth + 1:
-            for a in (self.xs, self.fs, self.ws):
-                a.pop(0)
-        if len(self.xs) < 2:
+        import scipy.linalg
+
+        fw = fw.ravel()
+        if self.depth == 0:
             return x + f
-        dX = np.stack([a - b for a, b in zip(self.xs[1:], self.xs[:-1])], axis=1)
-        dF = np.stack([a - b for a, b in zip(self.fs[1:], self.fs[:-1])], axis=1)
-        dW = np.stack([a - b for a, b in zip(self.ws[1:], self.ws[:-1])], axis=1)
-        gamma, *_ = np.linalg.lstsq(dW, self.ws[-1], rcond=None)
-        return x + f - (dX + dF) @ gamma
+        if self.last is None:
+            self.last = (x.copy(), f.copy(), fw.copy())
+            self.dX, self.dF = np.empty((x.size, self.depth)), np.empty((f.size, self.depth))
+            self.dW = np.empty((fw.size, self.depth))
+            return x + f
+        x0, f0, w0 = self.last
+        k = self.count % self.depth
+        self.dX[:, k], self.dF[:, k], self.dW[:, k] = x - x0, f - f0, fw - w0
+        self.count += 1
+        self.last = (x.copy(), f.copy(), fw.copy())
+        m = min(self.count, self.depth)
+        gamma = scipy.linalg.lstsq(self.dW[:, :m], fw, lapack_driver="gelsy", check_finite=False)[0]
+        return x + f - self.dX[:, :m] @ gamma - self.dF[:, :m] @ gamma
 
 
 # the traction form's penalty factor on the thin cells (dq = 0 there)
@@ -111,8 +122,12 @@ class FixedPoint:
         self._c = fipy.CellVariable(mesh=mesh, value=1.0)
         self._inv_dt = fipy.Variable(1.0)
         zero = fipy.CellVariable(mesh=mesh, value=0.0)
+        # energy-minimising prolongation smoothing: on the film form's fourth-order operator the
+        # default (Jacobi-smoothed) aggregation took 11 / 20 / 25 GMRES iterations at 128^2 /
+        # 256^2 / 640^2 solved cells, growing with the grid; energy smoothing 6 / 10 / 9, the
+        # solve 2.5x faster at 640^2 for a 6% dearer setup (benchmarks/bench_amg.py)
         self.linear = AssembledSolver(lambda: equations.increment_equation(self._dh, self._c, zero, self._inv_dt),
-                                      self._dh, rtol=linear_tolerance, maxiter=200)
+                                      self._dh, rtol=linear_tolerance, maxiter=200, smooth="energy")
         self.distributive = bool(distributive) and not equations.rigid and equations.operator_name == "free"
         if self.distributive:
             # traction form, for the thick film: dq/(a_q dt) - div(M grad dq) = -R
@@ -230,6 +245,8 @@ class FixedPoint:
         if guess is not None and not (h > 0).all():
             q, apex = state.q.copy(), float(state.apex)
             h, w = e.thickness(q, apex)
+        q, apex = e.carrying_the_load(q, apex)
+        h, w = e.thickness(q, apex)
         if not (h > 0).all():
             # a BDF2 base state (a combination of two states) need not be a film
             return StepResult(e.state(t_step, h, q, w, apex), dt, False, 0, np.inf,

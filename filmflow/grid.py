@@ -38,6 +38,10 @@ class FilmGrid:
         m = self.mesh
         self.open_faces = m.exteriorFaces if symmetry == "none" else (m.facesRight | m.facesTop)
         self.mirror_faces = None if symmetry == "none" else (m.facesLeft | m.facesBottom)
+        # the mirror planes' face masks as arrays: FiPy rebuilds facesLeft/facesBottom on every
+        # access (4% of a dewetting step at 512^2, measured)
+        self.faces_left = None if symmetry == "none" else np.asarray(m.facesLeft.value)
+        self.faces_bottom = None if symmetry == "none" else np.asarray(m.facesBottom.value)
         # the full square the elastic operator sees
         self.full_shape = (self.cells, self.cells)
         self.full_lengths = (2 * L, 2 * L)

@@ -101,3 +101,27 @@ def test_the_unit_traction_of_a_disc_support_is_sneddons_flat_punch():
     assert np.max(np.abs(e.compliance(u)[disc] - 1.0)) < 1e-7
     c = np.sqrt(g.integral(disc.astype(float)) / np.pi)
     assert g.integral(u) == pytest.approx(ref.sneddon_punch_force(1.0, c, e.contact_modulus), rel=0.01)
+
+
+@pytest.mark.parametrize("depth", [12, 3])
+def test_anderson_mixing_solves_a_linear_fixed_point(depth):
+    # x = A x + b, A nonsymmetric with spectral radius 0.9: the plain iteration gains a factor
+    # 0.9 per step. Anderson mixing with a depth beyond the dimension is GMRES on (I - A) (Walker
+    # and Ni 2011) and reaches the solution within n + 1 iterations; with a shallow depth (its
+    # oldest differences overwritten) it still converges far faster than the plain iteration
+    from filmflow.fixedpoint import Anderson
+
+    n = 10
+    rng = np.random.default_rng(3)
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    A = Q @ np.diag(np.linspace(-0.9, 0.9, n)) @ Q.T + 0.05 * np.triu(rng.standard_normal((n, n)), 1)
+    A *= 0.9 / max(abs(np.linalg.eigvals(A)))
+    b = rng.standard_normal(n)
+    exact = np.linalg.solve(np.eye(n) - A, b)
+    mixer, x = Anderson(depth), np.zeros(n)
+    for _ in range(n + 2 if depth > n else 40):
+        f = A @ x + b - x
+        x = mixer(x, f, f)
+    error = np.linalg.norm(x - exact) / np.linalg.norm(exact)
+    plain = 0.9 ** (40 if depth <= n else n + 2)  # the plain iteration's rate
+    assert error < (1e-10 if depth > n else 1e-3 * plain)
