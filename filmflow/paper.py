@@ -37,11 +37,14 @@ CONTACT_OVER_RADIUS = 0.125
 SETTINGS = {
     # contact radius a (m), pillar edge s_p (m), cell size (m), precursor h* (m), end time (s),
     # largest step (s), the film increment's GMRES tolerance (1e-6 before: the quick d_p = 25 um
-    # case reached the edge at 0.8776 s against 0.8766 s, in 158 steps against 157, and 1.5x faster)
+    # case reached the edge at 0.8776 s against 0.8766 s, in 158 steps against 157, and 1.5x faster),
+    # the fixed point's tolerance: 1e-5, a hundredth of the local time error time.tolerance = 1e-3
+    # (the Config default 1e-6: on the quick d_p = 25 um case t_edge 0.81570 -> 0.81572 s, t_nuc
+    # 0.10221 -> 0.10223 s, the anisotropy 2.38642 -> 2.38637, with 22% fewer iterations)
     "quick": {"contact_radius": 40e-6, "edge_width": 20e-6 / 3, "dx": 5e-6 / 3, "precursor": 50e-9, "end": 5.0,
-              "dt_max": 0.1, "linear_tolerance": 1e-2},
+              "dt_max": 0.1, "linear_tolerance": 1e-2, "solver_tolerance": 1e-5},
     "full": {"contact_radius": 250e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "precursor": 50e-9, "end": 60.0,
-             "dt_max": 0.05, "linear_tolerance": 1e-2},
+             "dt_max": 0.05, "linear_tolerance": 1e-2, "solver_tolerance": 1e-5},
 }
 
 
@@ -76,7 +79,8 @@ def case_config(period, quick=True, settings=None):
         "time": {"end": s["end"], "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": s["dt_max"],
                  "stop_at_edge": True},
         "output": {"every": 1},
-        "solver": {"max_iterations": 80, "linear_tolerance": s["linear_tolerance"]},
+        "solver": {"max_iterations": 80, "linear_tolerance": s["linear_tolerance"],
+                   "tolerance": s.get("solver_tolerance", 1e-6)},
         "wetting": {"enabled": True, "contact_angle": 30.0, "surface_tension": 0.022,
                     "precursor": s["precursor"]},
         "defect": {"enabled": True, "radius": 5e-6, "contact_angle": 90.0, "edge_width": 2e-6},
