@@ -83,9 +83,9 @@ class CoupledFilm:
         """In-plane elastomer displacement (ux, uy) on the grid from the traction q."""
         return self.equations.tangential_displacement(q)
 
-    def local_stiffness(self, dpi):
+    def local_stiffness(self, dpi, a):
         """See filmflow.equations.FilmEquations.local_stiffness."""
-        return self.equations.local_stiffness(dpi)
+        return self.equations.local_stiffness(dpi, a)
 
     def state_from_thickness(self, h, time):
         """The full state implied by a film thickness field (all other fields follow from h)."""

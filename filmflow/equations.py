@@ -65,12 +65,6 @@ class FilmEquations:
         if not rigid:
             self._build_operator(operator)
             self.surface_velocity = surface_velocity and poisson < 0.5
-            # local stiffness s(k) = (E*/4)(k0 + k^2/k0) >= E*|k|/2 (equal at k0). k0 = pi/(2 dx),
-            # half the grid's Nyquist wavenumber, measured best of pi/(8..1 dx): 21 iterations per
-            # step at 64 and 128 cells, 32 at 256 (pi/(4 dx): 27, 45, > 120)
-            k0 = np.pi / (2 * grid.dx)
-            self.stiffness_a = self.contact_modulus * k0 / 4
-            self.stiffness_b = self.contact_modulus / (4 * k0)
         self._build_fipy()
 
     # ---------------------------------------------------------------- elastic operator
@@ -237,8 +231,15 @@ class FilmEquations:
         return r, div_p - adv
 
     # ---------------------------------------------------------------- local linearisation
-    def local_stiffness(self, dpi):
-        """The coefficient ``c = max(a - Pi'(h), C_FLOOR a)`` (Pa/m) of the increment operator.
+    def stiffness(self, cells_per_wave):
+        """(a, b) of the local stiffness ``s(k) = a + b k^2 = (E*/4)(k0 + k^2/k0) >= E*|k|/2``
+        (equal at ``k0 = pi / (cells_per_wave dx)``): Pa/m and Pa m."""
+        k0 = np.pi / (cells_per_wave * self.grid.dx)
+        return self.contact_modulus * k0 / 4, self.contact_modulus / (4 * k0)
+
+    def local_stiffness(self, dpi, a):
+        """The coefficient ``c = max(a - Pi'(h), C_FLOOR a)`` (Pa/m) of the increment operator
+        (``a`` from stiffness).
 
         ``a - Pi'`` follows the film's own stiffness where Pi is repulsive (pillar tops, dry
         spots). Where the attractive Pi' exceeds a the film is unstable at the grid scale and
@@ -247,15 +248,15 @@ class FilmEquations:
         floor keeps it positive; the fixed point carries the rest, and the step size control
         shortens steps whose growth it cannot follow.
         """
-        return np.maximum(self.stiffness_a - np.broadcast_to(dpi, self.grid.shape), C_FLOOR * self.stiffness_a)
+        return np.maximum(a - np.broadcast_to(dpi, self.grid.shape), C_FLOOR * a)
 
-    def increment_equation(self, dh, c, rhs, inv_dt):
+    def increment_equation(self, dh, c, rhs, inv_dt, b):
         """The FiPy increment operator, a local approximation of the step's Jacobian::
 
             dh/dt + div(dh u) - div(M c grad dh) + div(M grad(b lap dh)) = -rhs,   u = -M'(h) grad p_f
 
         with ``c - b lap`` (``s(k) = a + b k^2 >= E*|k|/2``) in place of the elastic stiffness
-        minus Pi' (c from local_stiffness), and the mobility's own derivative as a convection
+        minus Pi' (c from local_stiffness, b from stiffness), and the mobility's own derivative as a convection
         (upwind) by ``u``: in a thin contact it dominates the long waves (3 |grad p_f| / h
         against E* k^2 / 2: ~300x at k = 1/a for a 0.1 um film under 145 kPa), and leaving it
         out made longer steps diverge. The pressure the velocity is taken from is set by
@@ -264,7 +265,7 @@ class FilmEquations:
         velocity = -(3.0 * self._h.faceValue**2 / (12.0 * self.viscosity)) * self._p.faceGrad
         return (fipy.ImplicitSourceTerm(coeff=inv_dt, var=dh)
                 == fipy.DiffusionTerm(coeff=M * c.faceValue, var=dh)
-                - fipy.DiffusionTerm(coeff=(M, self.stiffness_b), var=dh)
+                - fipy.DiffusionTerm(coeff=(M, b), var=dh)
                 - fipy.UpwindConvectionTerm(coeff=velocity, var=dh)
                 - rhs)
 

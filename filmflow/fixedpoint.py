@@ -95,13 +95,14 @@ class FixedPoint:
     ``thin_cells`` and ``thin_fraction`` (its thin/thick transition is judged at the wavelength
     ``max(thin_cells dx, thin_fraction L)``, L the domain's half-width), ``traction_fraction``
     (the traction form's compliance ``1/a_q = 4 / (E* k_q)`` is taken at ``k_q = pi /
-    (traction_fraction L)``).
+    (traction_fraction L)``), ``film_form_cells`` and ``distributive_cells`` (the film form's
+    local stiffness is exact at ``k0 = pi / (n dx)``, n the one for the scheme in use).
     """
 
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-2,
                  traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
                  distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8,
-                 traction_fraction=1.0):
+                 traction_fraction=1.0, film_form_cells=2.0, distributive_cells=4.0):
         self.equations = equations
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
@@ -114,6 +115,7 @@ class FixedPoint:
         self.thin_cells = float(thin_cells)
         self.thin_fraction = float(thin_fraction)
         self.traction_fraction = float(traction_fraction)
+        self.film_form_cells, self.distributive_cells = float(film_form_cells), float(distributive_cells)
         mesh = equations.grid.mesh
         self._volumes = np.asarray(mesh.cellVolumes)
         # film form: P dh = -R (the right-hand side -V R is set directly in the solve)
@@ -126,7 +128,9 @@ class FixedPoint:
         # default (Jacobi-smoothed) aggregation took 11 / 20 / 25 GMRES iterations at 128^2 /
         # 256^2 / 640^2 solved cells, growing with the grid; energy smoothing 6 / 10 / 9, the
         # solve 2.5x faster at 640^2 for a 6% dearer setup (benchmarks/bench_amg.py)
-        self.linear = AssembledSolver(lambda: equations.increment_equation(self._dh, self._c, zero, self._inv_dt),
+        self._b = 0.0  # the local stiffness's b of the assembled operator (FixedPoint._assemble)
+        self.linear = AssembledSolver(lambda: equations.increment_equation(self._dh, self._c, zero, self._inv_dt,
+                                                                           self._b),
                                       self._dh, rtol=linear_tolerance, maxiter=200, smooth="energy")
         self.distributive = bool(distributive) and not equations.rigid and equations.operator_name == "free"
         if self.distributive:
@@ -150,7 +154,14 @@ class FixedPoint:
         g, e = self.equations.grid, self.equations
         e.set_thickness(h)
         e.set_pressure(p)
-        self._c.setValue(g.to_fipy(e.local_stiffness(dpi)))
+        # the film form's local stiffness s(k) = (E*/4)(k0 + k^2/k0) is exact at k0 = pi/(n dx).
+        # Alone, the film form is best at n = 2 (21 iterations per step at 64 and 128 cells, 32
+        # at 256; n = 4: 27, 45, > 120); in the distributive increment, which keeps its dh on the
+        # thin cells only, at n = 4: dewetting phase 10.3 / 11.5 / 12.6 iterations per step at
+        # 128^2 / 256^2 / 512^2 against 10.6 / 12.6 / 16.8 at n = 2 (256^2: 13.9 at n = 8, 14.9
+        # at n = 1), the squeeze at 512^2 7.9 against 8.9
+        a, self._b = e.stiffness(self.distributive_cells if distributive else self.film_form_cells)
+        self._c.setValue(g.to_fipy(e.local_stiffness(dpi, a)))
         self._inv_dt.setValue(1.0 / dt)
         self.linear.assemble()
         if distributive:

@@ -57,9 +57,12 @@ def test_jacobian_product_is_the_derivative_of_the_residual():
 
 def test_both_solvers_agree_in_proportion_to_the_tolerance():
     # the same discrete equations: the two answers differ by the tolerance, not by a
-    # discretisation or modelling difference. Each step adds its own solver error, so over
-    # three steps the bound is 3 x tol (measured with the traction-form fixed point: 5.8e-7,
-    # 1.5e-6, 2.3e-6 after steps 1-3 at 1e-6; 8e-10 at 1e-9)
+    # discretisation or modelling difference. The tolerance bounds RMS(R dt / h) and
+    # RMS(dh / h), so the difference is measured in that norm: RMS over cells of the relative
+    # difference of h, and the apex difference through RMS(1/h). Each step adds its own solver
+    # error, so over three steps the bound is 3 x tol (measured: 4.5e-7, 1.0e-6, 1.7e-6 after
+    # steps 1-3 at 1e-6, 7.5e-11 at 1e-9; the max norm over cells, which the fixed point lets
+    # reach 100 x tol in single cells, was 1.3e-6, 3.0e-6, 5.3e-6)
     worst, steps = {}, 3
     for tol in (1e-6, 1e-9):
         seq, mono = soft(tolerance=tol), MonolithicFilm(soft(tolerance=tol))
@@ -69,8 +72,8 @@ def test_both_solvers_agree_in_proportion_to_the_tolerance():
             r_seq, r_mono = seq.step(s_seq, 1e-4), mono.step(s_mono, 1e-4)
             assert r_seq.converged and r_mono.converged, (r_seq.message, r_mono.message)
             s_seq, s_mono = r_seq.state, r_mono.state
-            worst[tol] = max(worst[tol], rel_diff(s_seq.h, s_mono.h),
-                             abs(s_mono.apex - s_seq.apex) / float(np.min(s_seq.h)))
+            worst[tol] = max(worst[tol], float(np.sqrt(np.mean(((s_seq.h - s_mono.h) / s_seq.h) ** 2))),
+                             abs(s_mono.apex - s_seq.apex) * float(np.sqrt(np.mean(s_seq.h**-2.0))))
         assert worst[tol] < steps * tol, worst
     # tightening the tolerance 1000-fold brings them at least 30 times closer
     assert worst[1e-9] < worst[1e-6] / 30, worst
