@@ -6,8 +6,9 @@ Time integration and step-size control (filmflow.stepcontrol.StepController): BD
 backward Euler, ``time.order``), each step handed to ``model.step`` as a backward-Euler
 problem from a base state; the step is set by a local error estimate (Milne's device against
 the extrapolation through the last states), relative to the film thickness and kept below
-``time.tolerance``; the same extrapolation is the predictor each step starts from. A step the solver could not do (no convergence, a failed
-linear solve, an exception inside the step, non-finite fields) is retried half as long.
+``time.tolerance``; the same extrapolation is the predictor each step starts from. A step
+the solver could not do (no convergence, a failed linear solve, an exception inside the
+step, non-finite fields) is retried half as long.
 Steps never exceed ``time.dt_max`` nor overshoot ``time.end``. The run gives up, as a
 failure, when one step has been retried ``time.max_retries`` times in a row (the step is
 then 1/2^max_retries of what the controller asked for) or falls below ``time.dt_min``.

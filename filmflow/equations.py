@@ -256,8 +256,8 @@ class FilmEquations:
             dh/dt + div(dh u) - div(M c grad dh) + div(M grad(b lap dh)) = -rhs,   u = -M'(h) grad p_f
 
         with ``c - b lap`` (``s(k) = a + b k^2 >= E*|k|/2``) in place of the elastic stiffness
-        minus Pi' (c from local_stiffness, b from stiffness), and the mobility's own derivative as a convection
-        (upwind) by ``u``: in a thin contact it dominates the long waves (3 |grad p_f| / h
+        minus Pi' (c from local_stiffness, b from stiffness), and the mobility's own derivative
+        as a convection (upwind) by ``u``: in a thin contact it dominates the long waves (3 |grad p_f| / h
         against E* k^2 / 2: ~300x at k = 1/a for a 0.1 um film under 145 kPa), and leaving it
         out made longer steps diverge. The pressure the velocity is taken from is set by
         set_pressure. dh, c, rhs: CellVariables; inv_dt a Variable."""
