@@ -125,3 +125,20 @@ def test_anderson_mixing_solves_a_linear_fixed_point(depth):
     error = np.linalg.norm(x - exact) / np.linalg.norm(exact)
     plain = 0.9 ** (40 if depth <= n else n + 2)  # the plain iteration's rate
     assert error < (1e-10 if depth > n else 1e-3 * plain)
+
+
+@pytest.mark.parametrize("operator", ["free", "periodic"])
+def test_carrying_the_load_restores_the_load_and_keeps_the_film(operator):
+    # a traction 1% off the load (as a predictor's extrapolation leaves it, amplified): the
+    # correction trades apex height for the unit traction (free) or adds a uniform traction
+    # (periodic), so the load becomes F and the film h = g0 + D + G q does not move
+    model = soft(cells=32, operator=operator)
+    e = model.equations
+    state = model.hertz_state(0.3e-6)
+    q_off = 1.01 * state.q
+    q, apex = e.carrying_the_load(q_off, state.apex)
+    assert abs(e.load_error(q_off)) > 5e-3
+    assert abs(e.load_error(q)) < 1e-12
+    h_off, _ = e.thickness(q_off, state.apex)
+    h, _ = e.thickness(q, apex)
+    assert np.abs(h / h_off - 1).max() < 1e-9
