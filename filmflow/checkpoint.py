@@ -27,9 +27,9 @@ import zipfile
 import numpy as np
 
 from .diagnostics import COLUMNS
+from .state import FIELDS
 
 FORMAT = 2
-_FIELDS = ("h", "p", "w", "q")
 _CONTROLLER = "controller."
 
 
@@ -84,7 +84,7 @@ def save(path, checkpoint):
     }
     # floats through repr (json): round-trips exactly; the rows as one float64 table
     meta_text = json.dumps(meta, default=_plain)
-    arrays.update({name: np.asarray(getattr(state, name), float) for name in _FIELDS})
+    arrays.update({name: np.asarray(getattr(state, name), float) for name in FIELDS})
     arrays["rows"] = np.array([[float(r[c]) for c in COLUMNS] for r in checkpoint["rows"]], float).reshape(-1, len(COLUMNS))
     buffer = _io.BytesIO()
     np.savez(buffer, meta=np.array(meta_text), digest=np.array(_digest(meta_text, arrays)), **arrays)
@@ -114,13 +114,13 @@ def load(path):
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as err:
         raise CheckpointError(f"the checkpoint {str(path)!r} is damaged and cannot be read "
                               f"({type(err).__name__}: {err}); start the run afresh") from None
-    if not {*_FIELDS, "rows"} <= set(data) or _digest(meta_text, data) != digest:
+    if not {*FIELDS, "rows"} <= set(data) or _digest(meta_text, data) != digest:
         raise CheckpointError(f"the checkpoint {str(path)!r} is damaged (its content does not match its "
                               f"digest); start the run afresh")
     if meta.get("format") != FORMAT or meta.get("columns") != list(COLUMNS):
         raise CheckpointError(f"the checkpoint {str(path)!r} has format {meta.get('format')!r}; this filmflow "
                               f"reads format {FORMAT} only")
-    state = FilmState(meta["time"], *(data[name] for name in _FIELDS), meta["apex"])
+    state = FilmState(meta["time"], *(data[name] for name in FIELDS), meta["apex"])
     rows = [{c: (int(v) if c == "fixed_point_iterations" else float(v)) for c, v in zip(COLUMNS, r)}
             for r in data["rows"]]
     controller = {**meta["controller"], **{k[len(_CONTROLLER):]: v for k, v in data.items()

@@ -247,17 +247,16 @@ class FixedPoint:
         t_step = state.time + dt
         u_old = e.tangential_displacement(state.q) if e.surface_velocity else None
         start = state if guess is None else guess
-        q, apex = start.q.copy(), float(start.apex)
+        # the start moved to carry the load exactly (the increments keep the start's load)
+        q, apex = e.carrying_the_load(start.q, start.apex)
         mixer = Anderson(self.anderson_depth)
         history, stats = [], {"assemblies": 0, "gmres": 0, "cg": 0, "backtracks": 0, "distributive": distributive}
         self.last_stats = stats
         h_assembled = None
         h, w = e.thickness(q, apex)
         if guess is not None and not (h > 0).all():
-            q, apex = state.q.copy(), float(state.apex)
+            q, apex = e.carrying_the_load(state.q, state.apex)
             h, w = e.thickness(q, apex)
-        q, apex = e.carrying_the_load(q, apex)
-        h, w = e.thickness(q, apex)
         if not (h > 0).all():
             # a BDF2 base state (a combination of two states) need not be a film
             return StepResult(e.state(t_step, h, q, w, apex), dt, False, 0, np.inf,

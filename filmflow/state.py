@@ -31,6 +31,10 @@ class FilmState:
         return FilmState(self.time, self.h.copy(), self.p.copy(), self.w.copy(), self.q.copy(), self.apex)
 
 
+FIELDS = ("h", "p", "w", "q")
+"""The array fields of a FilmState, in its constructor's order."""
+
+
 @dataclass
 class StepResult:
     """Outcome of one attempted implicit step of size ``dt`` (s).

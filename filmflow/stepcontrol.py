@@ -43,14 +43,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .state import FilmState
-
-_FIELDS = ("h", "p", "w", "q")
+from .state import FIELDS, FilmState
 
 
 def _combine(time, weights, states):
     """The FilmState ``sum_i weights[i] states[i]`` (every field) at ``time``."""
-    fields = {name: sum(c * getattr(s, name) for c, s in zip(weights, states)) for name in _FIELDS}
+    fields = {name: sum(c * getattr(s, name) for c, s in zip(weights, states)) for name in FIELDS}
     return FilmState(time, apex=float(sum(c * s.apex for c, s in zip(weights, states))), **fields)
 
 
@@ -88,7 +86,6 @@ class StepController:
                              f"{self.grow_limit!r} is not")
         self.history = []  # accepted states before the current one, oldest first (at most `order`)
         self.last_error = None
-        self.last_order = 0
         self.ceiling = math.inf  # below the last step the solver failed on
 
     def step_order(self):
@@ -97,16 +94,21 @@ class StepController:
         return min(self.order, len(self.history))
 
     # ---------------------------------------------------------------- the step problem
+    def _ratio(self, state, dt):
+        """The step ratio ``w = dt / dt_{n-1}`` of a BDF2 step, or None for backward Euler."""
+        if self.step_order() < 2:
+            return None
+        return dt / (state.time - self.history[-1].time)
+
     def problem(self, state, dt):
         """(base, dt_eff): the step of ``dt`` from ``state`` as the backward-Euler problem
         ``(h - h_base) / dt_eff = f(h)`` (the base at ``t_{n+1} - dt_eff``)."""
-        if self.step_order() < 2:
+        w = self._ratio(state, dt)
+        if w is None:
             return state, dt
-        previous = self.history[-1]
-        w = dt / (state.time - previous.time)
         dt_eff = dt * (1 + w) / (1 + 2 * w)
         a, b = (1 + w) ** 2 / (1 + 2 * w), w**2 / (1 + 2 * w)
-        return _combine(state.time + dt - dt_eff, (a, -b), (state, previous)), dt_eff
+        return _combine(state.time + dt - dt_eff, (a, -b), (state, self.history[-1])), dt_eff
 
     def predict(self, state, dt):
         """The extrapolation of ``state`` to ``state.time + dt`` through the last
@@ -133,7 +135,8 @@ class StepController:
         weights = extrapolation_weights([s.time for s in states], new.time)
         predicted = sum(c * s.h for c, s in zip(weights, states))
         dt = new.time - state.time
-        dt_eff = self.problem(state, dt)[1]
+        w = self._ratio(state, dt)
+        dt_eff = dt if w is None else dt * (1 + w) / (1 + 2 * w)
         err = dt_eff / (dt_eff + new.time - states[0].time) * (new.h - predicted)
         return float(np.sqrt(np.mean((err / new.h) ** 2)))
 
@@ -149,9 +152,9 @@ class StepController:
     def judge(self, state, new, dt):
         """(accepted, next dt) for a converged step of ``dt`` from ``state`` to ``new``."""
         error = self.error(state, new)
-        self.last_error, self.last_order = error, self.step_order()
+        self.last_error = error
         accepted = error is None or error <= self.tolerance
-        return accepted, min(dt * self.factor(error, self.last_order), self.dt_max, self.ceiling)
+        return accepted, min(dt * self.factor(error, self.step_order()), self.dt_max, self.ceiling)
 
     def accept(self, state):
         """Record ``state`` (the state a step started from) as history for the next step."""
@@ -170,7 +173,7 @@ class StepController:
              "ceiling": float(self.ceiling), "order": self.order, "history_length": len(self.history)}
         for i, s in enumerate(self.history):
             d.update({f"history{i}_time": float(s.time), f"history{i}_apex": float(s.apex)})
-            d.update({f"history{i}_{name}": getattr(s, name) for name in _FIELDS})
+            d.update({f"history{i}_{name}": getattr(s, name) for name in FIELDS})
         return d
 
     def load_state_dict(self, d):
@@ -181,5 +184,5 @@ class StepController:
         self.last_error = None if d.get("last_error", -1.0) < 0 else float(d["last_error"])
         self.ceiling = float(d.get("ceiling", math.inf))
         self.history = [FilmState(float(d[f"history{i}_time"]), apex=float(d[f"history{i}_apex"]),
-                                  **{name: np.array(d[f"history{i}_{name}"]) for name in _FIELDS})
+                                  **{name: np.array(d[f"history{i}_{name}"]) for name in FIELDS})
                         for i in range(int(d.get("history_length", 0)))]
