@@ -24,6 +24,7 @@ swept keys as dimensions (product mode) or along ``case`` (zip mode).
 import csv
 import itertools
 import math
+import os
 import pathlib
 import time as _time
 import tomllib
@@ -124,11 +125,35 @@ def load_sweep(path):
         raise ValueError(f"{path}: {err}") from None
 
 
+# a run folder's files that a fresh run of another configuration replaces
+RUN_FILES = ("config.toml", "run.nc", "checkpoint.npz", "summary.json")
+SUPERSEDED = "superseded"
+
+
+def _keep_superseded(out_dir):
+    """Move the run files in ``out_dir`` to ``out_dir/superseded/`` (replacing the one kept
+    there before), so that starting a case afresh never deletes a run: the resume of a paper
+    case whose settings had been changed meanwhile overwrote a 70-minute run. One earlier run
+    is kept, so a folder holds at most twice its run."""
+    import shutil
+
+    present = [name for name in RUN_FILES if (out_dir / name).exists()]
+    if not present:
+        return
+    kept = out_dir / SUPERSEDED
+    if kept.exists():
+        shutil.rmtree(kept)
+    kept.mkdir()
+    for name in present:
+        os.replace(out_dir / name, kept / name)
+
+
 def run_case(config, out_dir):
     """Run one case into ``out_dir`` and return its summary dict, never raising: a completed
     run of the same configuration is reused (``reused`` true), a killed one (a checkpoint
-    of the same configuration and version) resumed, anything else run afresh. A failure gives
-    ``status = "failed"`` and its ``message``. Runs on a Dask worker."""
+    of the same configuration and version) resumed, anything else run afresh, the run it
+    replaces kept in ``out_dir/superseded/``. A failure gives ``status = "failed"`` and its
+    ``message``. Runs on a Dask worker."""
     import json
 
     from .api import run
@@ -154,6 +179,8 @@ def run_case(config, out_dir):
                 resume = True
             except CheckpointError:
                 resume = False  # another run's checkpoint: start this case afresh
+        if not resume:
+            _keep_superseded(out_dir)
         result = run(config, out_dir, progress=False, overwrite=not resume, resume=resume)
         return {**result.summary, "reused": False}
     except RunError as err:

@@ -121,3 +121,27 @@ def test_four_cases_on_a_local_cluster_one_failing_then_rerun_with_one_killed(tm
 def json_config(run_dir):
     """The configuration of a run folder as TOML (from its summary.json)."""
     return Config.from_dict(json.loads((run_dir / "summary.json").read_text())["config"]).to_toml()
+
+
+def test_a_case_started_afresh_keeps_the_run_it_replaces(tmp_path):
+    # a changed configuration in a folder holding a run starts the case afresh: the earlier run
+    # is moved to superseded/ (one kept), never deleted
+    from filmflow.sweep import run_case
+
+    out = tmp_path / "case"
+    first = Config.from_toml_string(BASE)
+    assert run_case(first, out)["status"] == "completed"
+    second = first.updated({"load": {"force": 3.1e-4}})
+    assert run_case(second, out)["status"] == "completed"
+    kept = out / "superseded"
+    assert Config.from_dict(json.loads((kept / "summary.json").read_text())["config"]) == first
+    assert Config.from_dict(json.loads((out / "summary.json").read_text())["config"]) == second
+    assert (kept / "run.nc").is_file()
+    assert Config.from_toml_string((kept / "config.toml").read_text()) == first
+    # the same configuration again is reused, the kept run untouched
+    stamp = (kept / "run.nc").stat().st_mtime_ns
+    assert run_case(second, out)["reused"]
+    assert (kept / "run.nc").stat().st_mtime_ns == stamp
+    # a third configuration: the second run is kept in place of the first
+    assert run_case(first.updated({"load": {"force": 2.8e-4}}), out)["status"] == "completed"
+    assert Config.from_dict(json.loads((kept / "summary.json").read_text())["config"]) == second
