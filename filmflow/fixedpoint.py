@@ -20,9 +20,17 @@ residual R of paper eq 2 is exact at every iterate. Each iteration:
 3. Anderson mixing of (q, D) over the last ``anderson_depth`` iterates, the least squares
    taken in the relative change of h.
 
-Converged when ``RMS(R dt / h)`` and ``RMS(dh / h)`` are below ``tolerance`` and the largest
-local ``|R dt / h|`` below ``max_norm_factor * tolerance`` (RMS alone let single cells sit at
-12-27x the tolerance). A step is given up early when its residual has grown ``diverge_factor``
+Converged when the change ``RMS(dh / h)`` is below ``tolerance``, the residual ``RMS(R dt / h)``
+below ``residual_factor * tolerance`` and the largest local ``|R dt / h|`` below
+``max_norm_factor`` times that (RMS alone let single cells sit at 12-27x the
+tolerance). The change is the increment, the preconditioned residual: near the solution it is the
+error of h in every mode the local model of the Jacobian gets right. The residual weighs an error
+e of wavenumber k by ``1 + dt M E* k^3 / 2``, which grows as the cube of the grid's wavenumber:
+held to the change's tolerance it over-solved the grid-scale modes and made the count grow with
+the grid (squeeze from the Hertz start 5.9 / 6.8 / 7.9 iterations per step at 128^2 / 256^2 /
+512^2 with the factor 1, 5.6 / 5.9 / 6.3 with 10). It stays as the guard of the long waves,
+where it is the error itself and the change (through the local stiffness, too stiff there) is
+smaller than the error. A step is given up early when its residual has grown ``diverge_factor``
 times above its best, or when its contraction rate cannot reach the tolerance within
 ``max_iterations``. Every linear solve is checked; a failed one rejects the step.
 
@@ -87,7 +95,8 @@ def _rms(a):
 class FixedPoint:
     """The sequential scheme over a FilmEquations ``equations``; ``step(state, dt, guess)``.
 
-    ``tolerance`` on the relative RMS residual and change (see the module docstring),
+    ``tolerance`` on the relative RMS change, ``residual_factor`` times it on the relative RMS
+    residual (see the module docstring),
     ``max_iterations``, ``anderson_depth`` (0: plain fixed point), ``linear_tolerance`` of the
     film increment's GMRES, ``traction_tolerance`` of the traction increments' conjugate
     gradients, ``reassemble`` (largest |log(h/h_assembled)| before FiPy reassembles),
@@ -102,7 +111,7 @@ class FixedPoint:
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-2,
                  traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
                  distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8,
-                 traction_fraction=1.0, film_form_cells=2.0, distributive_cells=4.0):
+                 traction_fraction=1.0, film_form_cells=2.0, distributive_cells=4.0, residual_factor=10.0):
         self.equations = equations
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
@@ -110,6 +119,7 @@ class FixedPoint:
         self.traction_tolerance = float(traction_tolerance)
         self.reassemble = float(reassemble)
         self.max_norm_factor = float(max_norm_factor)
+        self.residual_factor = float(residual_factor)
         self.diverge_factor = float(diverge_factor)
         self.backtrack_growth = float(backtrack_growth)
         self.thin_cells = float(thin_cells)
@@ -250,7 +260,8 @@ class FixedPoint:
         # the start moved to carry the load exactly (the increments keep the start's load)
         q, apex = e.carrying_the_load(start.q, start.apex)
         mixer = Anderson(self.anderson_depth)
-        history, stats = [], {"assemblies": 0, "gmres": 0, "cg": 0, "backtracks": 0, "distributive": distributive}
+        history, stats = [], {"assemblies": 0, "gmres": 0, "cg": 0, "backtracks": 0, "distributive": distributive,
+                              "trace": []}
         self.last_stats = stats
         h_assembled = None
         h, w = e.thickness(q, apex)
@@ -297,11 +308,12 @@ class FixedPoint:
                 return failed(f"iteration {it}: {err}", it, residual)
             stats["gmres"] += self.linear_iterations - gmres_before
             change = _rms(dh / h)
-            history.append(max(residual, change))
+            stats["trace"].append((residual, largest, change))
+            history.append(max(residual / self.residual_factor, change))
             if not np.isfinite(history[-1]):
                 return failed(f"non-finite residual at iteration {it}", it, np.inf)
-            if (residual < self.tolerance and change < self.tolerance
-                    and largest < self.max_norm_factor * self.tolerance):
+            tol_r = self.residual_factor * self.tolerance
+            if change < self.tolerance and residual < tol_r and largest < self.max_norm_factor * tol_r:
                 new = e.state(t_step, h, q, w, apex)
                 outflow = -dt * e.grid.integral(net_div)
                 stats["largest"] = largest

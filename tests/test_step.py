@@ -1,6 +1,6 @@
 """The production step (filmflow.fixedpoint) and its failure modes: every linear solve is
 checked, a diverging iteration stops early, the accepted state meets the tolerance in the
-max norm too, the rigid apex stays above the substrate, and the undeformed start is a
+max norm too and lies within the tolerance of the step's solution, the rigid apex stays above the substrate, and the undeformed start is a
 consistent state."""
 
 
@@ -41,9 +41,24 @@ def test_accepted_step_meets_the_tolerance_in_the_max_norm():
     u_old = e.tangential_displacement(state.q)
     r, _ = e.residual(new.h, new.p, new.q, state.h, u_old, 2e-3)
     rel = r * 2e-3 / new.h
-    assert np.sqrt(np.mean(rel**2)) < 1e-6
-    assert np.abs(rel).max() < 100 * 1e-6
+    bound = model.scheme.residual_factor * 1e-6
+    assert np.sqrt(np.mean(rel**2)) < bound
+    assert np.abs(rel).max() < 100 * bound
     assert abs(e.load_error(new.q)) < 1e-9
+
+
+@pytest.mark.parametrize("cells", [64, 128])
+def test_accepted_state_lies_within_the_tolerance_of_the_steps_solution(cells):
+    # the fixed point stops on the change of h (the residual only guards at residual_factor
+    # times the tolerance): the state it accepts must be as near the step's solution, found
+    # by the same step converged 1e4 times tighter, as the tolerance says, on both grids
+    state = soft(cells).hertz_state(0.3e-6)
+    loose = soft(cells, tolerance=1e-5).step(state, 5e-3)
+    tight = soft(cells, tolerance=1e-9).step(state, 5e-3)
+    assert loose.converged and tight.converged
+    error = (loose.state.h - tight.state.h) / tight.state.h
+    assert np.sqrt(np.mean(error**2)) < 1e-5
+    assert np.abs(error).max() < 100 * 1e-5
 
 
 def test_a_diverging_fixed_point_stops_early():
