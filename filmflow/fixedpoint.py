@@ -20,17 +20,19 @@ residual R of paper eq 2 is exact at every iterate. Each iteration:
 3. Anderson mixing of (q, D) over the last ``anderson_depth`` iterates, the least squares
    taken in the relative change of h.
 
-Converged when the change ``RMS(dh / h)`` is below ``tolerance``, the residual ``RMS(R dt / h)``
-below ``residual_factor * tolerance`` and the largest local ``|R dt / h|`` below
-``max_norm_factor`` times that (RMS alone let single cells sit at 12-27x the
-tolerance). The change is the increment, the preconditioned residual: near the solution it is the
-error of h in every mode the local model of the Jacobian gets right. The residual weighs an error
-e of wavenumber k by ``1 + dt M E* k^3 / 2``, which grows as the cube of the grid's wavenumber:
-held to the change's tolerance it over-solved the grid-scale modes and made the count grow with
-the grid (squeeze from the Hertz start 5.9 / 6.8 / 7.9 iterations per step at 128^2 / 256^2 /
-512^2 with the factor 1, 5.6 / 5.9 / 6.3 with 10). It stays as the guard of the long waves,
-where it is the error itself and the change (through the local stiffness, too stiff there) is
-smaller than the error. A step is given up early when its residual has grown ``diverge_factor``
+Converged when the change ``RMS(dh / h)`` is below ``tolerance`` (and its largest cell below
+``max_norm_factor`` times that), and the residual's guard holds: ``R dt / h`` averaged over
+patches of ``patch_fraction L`` (L the domain's half-width; one cell up to 128^2 full cells),
+RMS over the patches below ``residual_factor * tolerance`` and the largest patch below
+``max_norm_factor`` times that (RMS alone let single cells sit at 12-27x the tolerance). The
+change is the increment, the residual through the preconditioner: near the solution it is the
+error of h, within a factor 1-3 (traced against tightly converged steps). The residual weighs an
+error of wavenumber k by ``1 + dt M E* k^3 / 2``, the cube of the grid's wavenumber: held to the
+tolerance cell by cell it over-solved the grid-scale modes (4x the error at 128^2, ~100x at
+1024^2) and made the count grow with the grid. The patch mean is the mass balance of a patch of
+fixed size; it keeps the long waves, where the residual is the error itself and the change
+(through a local stiffness too stiff there) under-reads it, and drops the grid-scale modes the
+change already measures. A step is given up early when its residual has grown ``diverge_factor``
 times above its best, or when its contraction rate cannot reach the tolerance within
 ``max_iterations``. Every linear solve is checked; a failed one rejects the step.
 
@@ -92,11 +94,22 @@ def _rms(a):
     return float(np.sqrt(np.mean(a**2)))
 
 
+def patch_means(a, p):
+    """Means of the cell field ``a`` over patches of ``p x p`` cells (the last patch of a row or
+    column narrower when p does not divide it); ``a`` itself for p <= 1."""
+    if p <= 1:
+        return a
+    rows, cols = np.arange(0, a.shape[0], p), np.arange(0, a.shape[1], p)
+    sums = np.add.reduceat(np.add.reduceat(a, rows, axis=0), cols, axis=1)
+    counts = np.outer(np.diff(np.append(rows, a.shape[0])), np.diff(np.append(cols, a.shape[1])))
+    return sums / counts
+
+
 class FixedPoint:
     """The sequential scheme over a FilmEquations ``equations``; ``step(state, dt, guess)``.
 
     ``tolerance`` on the relative RMS change, ``residual_factor`` times it on the relative RMS
-    residual (see the module docstring),
+    residual over patches of ``patch_fraction`` times the half-width (see the module docstring),
     ``max_iterations``, ``anderson_depth`` (0: plain fixed point), ``linear_tolerance`` of the
     film increment's GMRES, ``traction_tolerance`` of the traction increments' conjugate
     gradients, ``reassemble`` (largest |log(h/h_assembled)| before FiPy reassembles),
@@ -111,7 +124,8 @@ class FixedPoint:
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-2,
                  traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
                  distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8,
-                 traction_fraction=1.0, film_form_cells=2.0, distributive_cells=4.0, residual_factor=10.0):
+                 traction_fraction=1.0, film_form_cells=2.0, distributive_cells=4.0, residual_factor=10.0,
+                 patch_fraction=1 / 64):
         self.equations = equations
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
@@ -120,6 +134,9 @@ class FixedPoint:
         self.reassemble = float(reassemble)
         self.max_norm_factor = float(max_norm_factor)
         self.residual_factor = float(residual_factor)
+        # the guard's patch: patch_fraction L, in whole cells (one cell up to 128^2 full cells)
+        self.patch_fraction = float(patch_fraction)
+        self._patch = max(1, int(self.patch_fraction * equations.grid.half_width / equations.grid.dx + 1e-9))
         self.diverge_factor = float(diverge_factor)
         self.backtrack_growth = float(backtrack_growth)
         self.thin_cells = float(thin_cells)
@@ -283,7 +300,10 @@ class FixedPoint:
             p = q - pi
             r, net_div = e.residual(h, p, q, state.h, u_old, dt)
             rel = r * dt / h
-            residual, largest = _rms(rel), float(np.max(np.abs(rel)))
+            residual = _rms(rel)
+            # the guard: the relative mass balance of patches of a fixed size
+            patched = patch_means(rel, self._patch)
+            guard, largest = _rms(patched), float(np.max(np.abs(patched)))
             if previous is not None and residual > self.backtrack_growth * previous[2] and stats["backtracks"] < 4:
                 # the update overshot (the increment operator is a local model of the
                 # Jacobian): go back three quarters of the way, restart the mixing
@@ -307,13 +327,14 @@ class FixedPoint:
             except (LinearSolveError, RuntimeError) as err:
                 return failed(f"iteration {it}: {err}", it, residual)
             stats["gmres"] += self.linear_iterations - gmres_before
-            change = _rms(dh / h)
-            stats["trace"].append((residual, largest, change))
-            history.append(max(residual / self.residual_factor, change))
+            change, largest_change = _rms(dh / h), float(np.max(np.abs(dh / h)))
+            stats["trace"].append((residual, guard, largest, change, largest_change))
+            history.append(max(guard / self.residual_factor, change))
             if not np.isfinite(history[-1]):
                 return failed(f"non-finite residual at iteration {it}", it, np.inf)
             tol_r = self.residual_factor * self.tolerance
-            if change < self.tolerance and residual < tol_r and largest < self.max_norm_factor * tol_r:
+            if (change < self.tolerance and largest_change < self.max_norm_factor * self.tolerance
+                    and guard < tol_r and largest < self.max_norm_factor * tol_r):
                 new = e.state(t_step, h, q, w, apex)
                 outflow = -dt * e.grid.integral(net_div)
                 stats["largest"] = largest

@@ -47,11 +47,12 @@ def test_accepted_step_meets_the_tolerance_in_the_max_norm():
     assert abs(e.load_error(new.q)) < 1e-9
 
 
-@pytest.mark.parametrize("cells", [64, 128])
+@pytest.mark.parametrize("cells", [64, 128, 256])
 def test_accepted_state_lies_within_the_tolerance_of_the_steps_solution(cells):
-    # the fixed point stops on the change of h (the residual only guards at residual_factor
-    # times the tolerance): the state it accepts must be as near the step's solution, found
-    # by the same step converged 1e4 times tighter, as the tolerance says, on both grids
+    # the fixed point stops on the change of h (the residual only guards, at residual_factor
+    # times the tolerance, averaged over patches: 2 x 2 cells at 256^2): the state it accepts
+    # must be as near the step's solution, found by the same step converged 1e4 times tighter,
+    # as the tolerance says, on every grid
     state = soft(cells).hertz_state(0.3e-6)
     loose = soft(cells, tolerance=1e-5).step(state, 5e-3)
     tight = soft(cells, tolerance=1e-9).step(state, 5e-3)
@@ -59,6 +60,25 @@ def test_accepted_state_lies_within_the_tolerance_of_the_steps_solution(cells):
     error = (loose.state.h - tight.state.h) / tight.state.h
     assert np.sqrt(np.mean(error**2)) < 1e-5
     assert np.abs(error).max() < 100 * 1e-5
+
+
+def test_patch_means_are_the_mass_balance_of_each_patch():
+    # the guard's patch mean: the integral of a field over each patch (narrower last patches
+    # included) divided by its area, so the patches' sums add up to the whole field's
+    from filmflow.fixedpoint import patch_means
+
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(10, 7))
+    m = patch_means(a, 4)
+    assert m.shape == (3, 2)
+    assert m[0, 0] == pytest.approx(a[:4, :4].mean()) and m[2, 1] == pytest.approx(a[8:, 4:].mean())
+    counts = np.outer([4, 4, 2], [4, 3])
+    assert np.sum(m * counts) == pytest.approx(a.sum())
+    assert patch_means(a, 1) is a
+    # a checkerboard (the grid-scale mode) averages out, a uniform field does not
+    board = np.indices((8, 8)).sum(axis=0) % 2 * 2.0 - 1.0
+    np.testing.assert_allclose(patch_means(board, 2), 0.0, atol=1e-15)
+    np.testing.assert_allclose(patch_means(np.full((8, 8), 3.0), 2), 3.0)
 
 
 def test_a_diverging_fixed_point_stops_early():
