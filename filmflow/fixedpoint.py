@@ -29,8 +29,8 @@ change is the increment, the residual through the preconditioner: near the solut
 error of h, within a factor 1-3 (traced against tightly converged steps). The residual weighs an
 error of wavenumber k by ``1 + dt M E* k^3 / 2``, the cube of the grid's wavenumber: held to the
 tolerance cell by cell it over-solved the grid-scale modes (4x the error at 128^2, ~100x at
-1024^2) and made the count grow with the grid. The patch mean is the mass balance of a patch of
-fixed size; it keeps the long waves, where the residual is the error itself and the change
+1024^2) and made the count grow with the grid. The patch mean is a relative mass balance of a
+patch of fixed size; it keeps the long waves, where the residual is the error itself and the change
 (through a local stiffness too stiff there) under-reads it, and drops the grid-scale modes the
 change already measures. A step is given up early when its residual has grown ``diverge_factor``
 times above its best, or when its contraction rate cannot reach the tolerance within

@@ -36,11 +36,12 @@ CONTACT_OVER_RADIUS = 0.125
 
 SETTINGS = {
     # contact radius a (m), pillar edge s_p (m), cell size (m), precursor h* (m), end time (s),
-    # largest step (s: at 0.05 s the full d_p = 25 um case sat at the cap from t = 0.48 s with a
-    # local error of 2.5e-5 against the tolerance 1e-3; at 1.0 it took 0.1-0.2 s steps until
-    # nucleation at 2.03 s, and 0.1-0.36 s after it; on the quick cases the cap never binds,
-    # 0.1 and 2.0 giving identical runs), the film increment's GMRES tolerance (1e-6 before: the quick d_p = 25 um
-    # case reached the edge at 0.8776 s against 0.8766 s, in 158 steps against 157, and 1.5x faster),
+    # largest step (s; at 0.05 the full d_p = 25 um case sat at the cap from t = 0.48 s with a
+    # local error of 2.5e-5 against the tolerance 1e-3; at 1.0 the error control set 0.1-0.2 s
+    # steps until nucleation at 2.03 s and 0.01-0.7 s after it; the quick cases never reach the
+    # cap: 0.1 and 2.0 give identical runs), the film increment's GMRES tolerance (1e-6 before:
+    # the quick d_p = 25 um case reached the edge at 0.8776 s against 0.8766 s, in 158 steps
+    # against 157, and 1.5x faster),
     # the fixed point's tolerance: 1e-5, a hundredth of the local time error time.tolerance = 1e-3
     # (the Config default 1e-6: on the quick d_p = 25 um case t_edge 0.81570 -> 0.81572 s, t_nuc
     # 0.10221 -> 0.10223 s, the anisotropy 2.38642 -> 2.38637, with 22% fewer iterations)
