@@ -16,16 +16,13 @@ import argparse
 
 import numpy as np
 
-from bench_step import squeeze_config
-from filmflow import coupling, paper
+from bench_step import phase_config
+from filmflow import coupling
 from filmflow.stepcontrol import StepController
 
 
 def trace(phase, cells, steps):
-    if phase == "squeeze":
-        cfg, t_start = squeeze_config(cells), 0.0
-    else:
-        cfg, t_start = paper.small_flat_case(cells=cells, end=1.0), 0.04
+    cfg, t_start = phase_config(phase, cells)
     model = coupling.build_model(cfg)
     state = model.initial_state()
     control = StepController(tolerance=cfg.time.tolerance, dt_max=cfg.time.dt_max, order=cfg.time.order)

@@ -60,12 +60,16 @@ class Timers:
         setattr(obj, name, timed)
 
 
+def phase_config(phase, cells):
+    """The Config of a phase (see the module docstring) and the time (s) it is measured from."""
+    if phase == "squeeze":
+        return squeeze_config(cells), 0.0
+    return paper.small_flat_case(cells=cells, end=1.0), 0.04
+
+
 def measure(phase, cells, steps, order=2):
     # a cost benchmark: a ResolutionWarning (the dewetting case's contact-line zone) is shown
-    if phase == "squeeze":
-        cfg, t_start = squeeze_config(cells), 0.0
-    else:
-        cfg, t_start = paper.small_flat_case(cells=cells, end=1.0), 0.04
+    cfg, t_start = phase_config(phase, cells)
     model = coupling.build_model(cfg)
     state = model.initial_state()
     control = StepController(tolerance=cfg.time.tolerance, dt_max=cfg.time.dt_max, order=order)
