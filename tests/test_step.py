@@ -1,7 +1,7 @@
 """The production step (filmflow.fixedpoint) and its failure modes: every linear solve is
 checked, a diverging iteration stops early, the accepted state meets the tolerance in the
-max norm too and lies within the tolerance of the step's solution, the rigid apex stays above the substrate, and the undeformed start is a
-consistent state."""
+max norm too and lies within the tolerance of the step's solution, the rigid apex stays above
+the substrate, and the undeformed start is a consistent state."""
 
 
 import numpy as np
