@@ -3,8 +3,8 @@
 
     python benchmarks/bench_criterion.py [--phase squeeze|dewetting] [--cells 128 256] [--steps 7]
 
-Runs the driver's loop (as bench_step.py: error-controlled BDF2 steps, the predictor) for
-``--steps`` accepted steps (from t = 0.04 s for the dewetting phase), then solves the next step
+Runs the driver's loop (bench_step.advance: error-controlled BDF2 steps, the predictor) for
+``--steps`` accepted steps (after t = 0.04 s for the dewetting phase), then solves the next step
 twice from the same base and predictor: once to 1e-11 (the reference) and once to 1e-9,
 recording every iterate's film. Prints per iteration the RMS relative error of the iterate's h
 against the reference, the cell RMS residual ``RMS(R dt / h)``, the patch guard (the residual
@@ -16,7 +16,7 @@ import argparse
 
 import numpy as np
 
-from bench_step import phase_config
+from bench_step import advance, phase_config
 from filmflow import coupling
 from filmflow.stepcontrol import StepController
 
@@ -26,20 +26,8 @@ def trace(phase, cells, steps):
     model = coupling.build_model(cfg)
     state = model.initial_state()
     control = StepController(tolerance=cfg.time.tolerance, dt_max=cfg.time.dt_max, order=cfg.time.order)
-    dt, taken = cfg.time.dt_initial, 0
-    while taken < steps:
-        base, dt_solve = control.problem(state, dt)
-        r = model.step(base, dt_solve, control.predict(state, dt))
-        if not r.converged:
-            dt = control.failed(dt)
-            continue
-        ok, dt_next = control.judge(state, r.state, dt)
-        if not ok:
-            dt = dt_next
-            continue
-        control.accept(state)
-        state, dt = r.state, dt_next
-        taken += state.time >= t_start
+    state, dt, _ = advance(model, control, state, cfg.time.dt_initial, until=t_start)
+    state, dt, _ = advance(model, control, state, dt, n=steps)
     base, dt_solve = control.problem(state, dt)
     guess = control.predict(state, dt)
     scheme, e = model.scheme, model.equations

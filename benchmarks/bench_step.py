@@ -67,6 +67,30 @@ def phase_config(phase, cells):
     return paper.small_flat_case(cells=cells, end=1.0), 0.04
 
 
+def advance(model, control, state, dt, n=None, until=None):
+    """The driver's loop (error-controlled steps from the predictor, failures retried shorter)
+    for ``n`` accepted steps or until ``until`` (s): (state, dt, counts and wall time)."""
+    taken = rejected = iterations = 0
+    t_wall = time.perf_counter()
+    while (n is None or taken < n) and (until is None or state.time < until):
+        base, dt_solve = control.problem(state, dt)
+        r = model.step(base, dt_solve, control.predict(state, dt))
+        iterations += r.iterations
+        if not r.converged:
+            rejected += 1
+            dt = control.failed(dt)
+            continue
+        ok, dt_next = control.judge(state, r.state, dt)
+        if not ok:
+            rejected += 1
+            dt = dt_next
+            continue
+        control.accept(state)
+        state, dt, taken = r.state, dt_next, taken + 1
+    return state, dt, dict(steps=taken, rejected=rejected, iterations=iterations,
+                           wall=time.perf_counter() - t_wall)
+
+
 def measure(phase, cells, steps, order=2):
     # a cost benchmark: a ResolutionWarning (the dewetting case's contact-line zone) is shown
     cfg, t_start = phase_config(phase, cells)
@@ -75,29 +99,8 @@ def measure(phase, cells, steps, order=2):
     control = StepController(tolerance=cfg.time.tolerance, dt_max=cfg.time.dt_max, order=order)
     dt = cfg.time.dt_initial
 
-    def advance(state, dt, n=None, until=None, timers=None):
-        taken = rejected = iterations = 0
-        t_wall = time.perf_counter()
-        while (n is None or taken < n) and (until is None or state.time < until):
-            base, dt_solve = control.problem(state, dt)
-            r = model.step(base, dt_solve, control.predict(state, dt))
-            iterations += r.iterations
-            if not r.converged:
-                rejected += 1
-                dt = control.failed(dt)
-                continue
-            ok, dt_next = control.judge(state, r.state, dt)
-            if not ok:
-                rejected += 1
-                dt = dt_next
-                continue
-            control.accept(state)
-            state, dt, taken = r.state, dt_next, taken + 1
-        return state, dt, dict(steps=taken, rejected=rejected, iterations=iterations,
-                               wall=time.perf_counter() - t_wall)
-
     if t_start > 0:
-        state, dt, _ = advance(state, dt, until=t_start)
+        state, dt, _ = advance(model, control, state, dt, until=t_start)
     timers = Timers()
     e, s = model.equations, model.scheme
     timers.wrap(e, "compliance", "elastic")
@@ -109,7 +112,7 @@ def measure(phase, cells, steps, order=2):
         timers.wrap(s.linear_q, "assemble", "assembly")
         timers.wrap(s.linear_q, "solve", "film_solve")
     t0 = state.time
-    state, dt, out = advance(state, dt, n=steps)
+    state, dt, out = advance(model, control, state, dt, n=steps)
     per_it = out["wall"] / max(out["iterations"], 1)
     parts = {k: v / max(out["iterations"], 1) for k, v in timers.total.items()}
     parts["other"] = per_it - sum(parts.values())

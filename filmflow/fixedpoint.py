@@ -327,7 +327,8 @@ class FixedPoint:
             except (LinearSolveError, RuntimeError) as err:
                 return failed(f"iteration {it}: {err}", it, residual)
             stats["gmres"] += self.linear_iterations - gmres_before
-            change, largest_change = _rms(dh / h), float(np.max(np.abs(dh / h)))
+            rel_change = dh / h
+            change, largest_change = _rms(rel_change), float(np.max(np.abs(rel_change)))
             stats["trace"].append((residual, guard, largest, change, largest_change))
             history.append(max(guard / self.residual_factor, change))
             if not np.isfinite(history[-1]):
@@ -353,7 +354,7 @@ class FixedPoint:
             stats["cg"] += getattr(e.operator, "last_iterations", 0)
             x = np.append(q.ravel(), apex)
             f = np.append(dq.ravel(), dD)
-            x_next = mixer(x, f, dh / h)
+            x_next = mixer(x, f, rel_change)
             q_next, apex_next = x_next[:-1].reshape(q.shape), float(x_next[-1])
             h_next, w_next = e.thickness(q_next, apex_next)
             if not (h_next > 0).all():

@@ -125,8 +125,6 @@ def load_sweep(path):
         raise ValueError(f"{path}: {err}") from None
 
 
-# a run folder's files that a fresh run of another configuration replaces
-RUN_FILES = ("config.toml", "run.nc", "checkpoint.npz", "summary.json")
 SUPERSEDED = "superseded"
 
 
@@ -137,7 +135,9 @@ def _keep_superseded(out_dir):
     is kept, so a folder holds at most twice its run."""
     import shutil
 
-    present = [name for name in RUN_FILES if (out_dir / name).exists()]
+    from .io import CHECKPOINT, DATASET
+
+    present = [name for name in ("config.toml", DATASET, CHECKPOINT, "summary.json") if (out_dir / name).exists()]
     if not present:
         return
     kept = out_dir / SUPERSEDED
