@@ -254,19 +254,30 @@ def edge_time(rows):
     return None
 
 
+def merged(prev, row):
+    """Whether the dry spot joined dry base plane outside it between two diagnostics rows: the
+    dry area outside the spot, ``A_dry - A_spot``, at least halved (a moving contact line does not
+    shrink it; the rim of a small contact drains dry by itself and the spot then swallows it)."""
+    outside = prev["A_dry"] - prev.get("A_spot", prev["A_dry"])
+    return outside > 0 and row["A_dry"] - row.get("A_spot", row["A_dry"]) < 0.5 * outside
+
+
 def anisotropy(rows, pillar_height, levels=ANISOTROPY_LEVELS):
     """``{str(level): r_cl_axis / r_cl_diagonal}`` when ``r_cl_axis`` first reaches
     ``level * pillar_height`` (m), both radii interpolated linearly in time between the rows
-    that bracket the crossing; None for a level never reached (or before the spot reached the
-    diagonal). 1 is round, ``sqrt(2)`` a diamond with its corners on the axes."""
+    that bracket the crossing; None for a level never reached, reached before the spot reached
+    the diagonal, or jumped over when the spot merged with dry film outside it (:func:`merged`:
+    the ratio would measure the merge, not the spot's shape). 1 is round, ``sqrt(2)`` a diamond
+    with its corners on the axes."""
     out = {}
     for level in levels:
         target, value = level * pillar_height, None
         for prev, row in zip(rows, rows[1:]):
             if prev["r_cl_axis"] < target <= row["r_cl_axis"]:
-                f = (target - prev["r_cl_axis"]) / (row["r_cl_axis"] - prev["r_cl_axis"])
-                diagonal = prev["r_cl_diagonal"] + f * (row["r_cl_diagonal"] - prev["r_cl_diagonal"])
-                value = target / diagonal if diagonal > 0 else None
+                if not merged(prev, row):
+                    f = (target - prev["r_cl_axis"]) / (row["r_cl_axis"] - prev["r_cl_axis"])
+                    diagonal = prev["r_cl_diagonal"] + f * (row["r_cl_diagonal"] - prev["r_cl_diagonal"])
+                    value = target / diagonal if diagonal > 0 else None
                 break
         out[str(level)] = value
     return out

@@ -145,6 +145,21 @@ def test_dewetting_summary_times_and_anisotropy_from_rows():
     assert none["t_nuc"] is None and none["t_edge"] is None and set(none["anisotropy"].values()) == {None}
 
 
+def test_anisotropy_is_not_read_across_a_merge_with_dry_film_outside_the_spot():
+    # the spot grows 2 um per row with r_diag = r_axis / 1.5 while a dry rim outside it grows;
+    # between t = 5 and 6 s the spot swallows the rim and r_cl_axis jumps from 14 to 38 um
+    rows = []
+    for t in range(9):
+        r = 4e-6 + 2e-6 * t if t <= 5 else 38e-6 + 1e-6 * (t - 6)
+        spot = np.pi * r**2 / 1.5
+        rim = 0.0 if t > 5 else 2e-10 * t
+        rows.append(dict(time=float(t), A_dry=spot + rim, A_spot=spot, r_cl_axis=r, r_cl_diagonal=r / 1.5))
+    assert not any(dg.merged(p, r) for p, r in zip(rows[:5], rows[1:6])) and dg.merged(rows[5], rows[6])
+    out = dg.anisotropy(rows, 1e-6, levels=(10, 20, 39))
+    # 10 um is crossed by the spot, 20 um by the merge; 39 um after it by the merged region
+    assert out == {"10": pytest.approx(1.5), "20": None, "39": pytest.approx(1.5)}
+
+
 @pytest.mark.parametrize("symmetry", ["none", "quarter"])
 def test_spot_area_keeps_only_the_dry_region_connected_to_the_origin(symmetry):
     g = grid(128, symmetry)
