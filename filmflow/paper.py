@@ -3,13 +3,17 @@
 Every case is the paper's material and array (E = 1.365 MPa, nu = 0.499, eta = 0.2646 Pa s,
 h_p = 1 um, r_p = 3.5 um, W = 2.95 mJ/m^2 from theta = 30 deg, a chemical defect of
 theta_d = 90 deg, radius 5 um, at the origin) at the paper's contact pressure p0 = 145 kPa (a/R = 0.125),
-for the periods :data:`PERIODS` (inf = flat). Two settings:
+for the periods :data:`PERIODS` (inf = flat). Two settings, both resolved (the paper's pillar
+edge s_p = 2.5 um over 4 cells of dx = 0.625 um, h* = 50 nm: the contact-line zone
+E* h*^2 / W = 1.54 um spans 2.5 cells), quarter domain:
 
-- ``quick``: contact radius a = 40 um, pillar edge widened to s_p = 6.7 um, dx = 1.67 um
-  (4 cells across the edge), h* = 50 nm (contact-line zone E* h*^2 / W = 1.5 um, 0.9 cells),
-  quarter domain, steps up to 0.1 s. A few minutes per case.
-- full: the paper's a = 250 um (R = 2 mm, F = 18.9 mN), s_p = 2.5 um, dx = 0.625 um
-  (4 cells across the edge), h* = 50 nm, quarter domain: 410k cells, hours per case.
+- ``small``: a contact radius a = 40 um (R = 0.32 mm), 100^2 to 160^2 cells on the quarter:
+  minutes per case. The dry spot grows from the defect to the contact edge.
+- ``full``: the paper's a = 250 um (R = 2 mm, F = 18.9 mN): 410k cells on the quarter, hours
+  per case. The dimple's rim dries before the spot has grown (docs/benchmarks.md section 4).
+
+(The coarse ``quick`` setting of earlier versions widened the pillar edge to 6.7 um and put 0.9
+cells across the contact-line zone; it is retired.)
 
 A case runs in its own directory (``DIR/<name>``, see :func:`case_name`) and stops when the dry
 spot reaches the contact-spot edge. The cases of a figure run as a Dask sweep
@@ -27,9 +31,9 @@ PERIODS = (15e-6, 20e-6, 22e-6, 25e-6, 50e-6, 100e-6, math.inf)
 FIGURE_PERIODS = {5: PERIODS[:-1], 7: PERIODS, 8: PERIODS[:-1]}
 """The cases each figure needs."""
 
-# Fig. 5's moments r_cl_axis / h_p: the paper's, and smaller ones for the quick contact
+# Fig. 5's moments r_cl_axis / h_p: the paper's, and smaller ones for the small contact
 # (a = 40 um: the spot cannot pass r_cl/h_p = 40)
-FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "quick": (5, 10, 15, 20, 40)}
+FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "small": (5, 10, 15, 20, 30)}
 
 # a/R of the paper (a = 250 um, R = 2 mm): keeps p0 = 2 E* a / (pi R) = 145 kPa at any a
 CONTACT_OVER_RADIUS = 0.125
@@ -38,14 +42,13 @@ SETTINGS = {
     # contact radius a (m), pillar edge s_p (m), cell size (m), precursor h* (m), end time (s),
     # largest step (s; at 0.05 the full d_p = 25 um case sat at the cap from t = 0.48 s with a
     # local error of 2.5e-5 against the tolerance 1e-3; at 1.0 the error control set 0.1-0.2 s
-    # steps until nucleation at 2.03 s and 0.01-0.7 s after it; the quick cases never reach the
-    # cap: 0.1 and 2.0 give identical runs), the film increment's GMRES tolerance (1e-6 before:
-    # the quick d_p = 25 um case reached the edge at 0.8776 s against 0.8766 s, in 158 steps
-    # against 157, and 1.5x faster),
+    # steps until nucleation at 2.03 s and 0.01-0.7 s after it; the small cases never reach the
+    # cap), the film increment's GMRES tolerance (1e-6 before: the coarse quick d_p = 25 um case
+    # reached the edge at 0.8776 s against 0.8766 s, in 158 steps against 157, and 1.5x faster),
     # the fixed point's tolerance: 1e-5, a hundredth of the local time error time.tolerance = 1e-3
-    # (the Config default 1e-6: on the quick d_p = 25 um case t_edge 0.81570 -> 0.81572 s, t_nuc
-    # 0.10221 -> 0.10223 s, the anisotropy 2.38642 -> 2.38637, with 22% fewer iterations)
-    "quick": {"contact_radius": 40e-6, "edge_width": 20e-6 / 3, "dx": 5e-6 / 3, "precursor": 50e-9, "end": 5.0,
+    # (the Config default 1e-6: on the coarse quick d_p = 25 um case t_edge 0.81570 -> 0.81572 s,
+    # t_nuc 0.10221 -> 0.10223 s, the anisotropy 2.38642 -> 2.38637, with 22% fewer iterations)
+    "small": {"contact_radius": 40e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "precursor": 50e-9, "end": 5.0,
               "dt_max": 0.1, "linear_tolerance": 1e-2, "solver_tolerance": 1e-5},
     "full": {"contact_radius": 250e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "precursor": 50e-9, "end": 60.0,
              "dt_max": 1.0, "linear_tolerance": 1e-2, "solver_tolerance": 1e-5},
@@ -57,10 +60,18 @@ def case_name(period):
     return "flat" if math.isinf(period) else f"dp{round(period * 1e6):03d}"
 
 
-def case_config(period, quick=True, settings=None):
+def _settings(setting):
+    if isinstance(setting, dict):
+        return setting
+    if setting not in SETTINGS:
+        raise ValueError(f"setting must be one of {sorted(SETTINGS)} or a dict of their keys, got {setting!r}")
+    return SETTINGS[setting]
+
+
+def case_config(period, setting="small"):
     """The :class:`Config` of the paper case with pillar period ``period`` (m, inf = flat), at
-    the quick or full :data:`SETTINGS`, or at ``settings`` (a dict with the same keys)."""
-    s = settings if settings is not None else SETTINGS["quick" if quick else "full"]
+    the ``small`` or ``full`` :data:`SETTINGS`, or at ``setting`` (a dict with the same keys)."""
+    s = _settings(setting)
     young, poisson = 1.365e6, 0.499
     contact_modulus = young / (1 - poisson**2)
     a = s["contact_radius"]
@@ -91,11 +102,13 @@ def case_config(period, quick=True, settings=None):
     })
 
 
-def small_flat_case(cells=64, end=0.6):
+def small_flat_case(cells=160, end=0.6):
     """A small dewetting case on a flat substrate, a minute on a laptop: the demo's contact
     (a = 35 um, R = 0.28 mm, p0 = 145 kPa), h* = 50 nm, a 6 um defect of theta_d = 90 deg
-    (W_d = 22 mJ/m^2), ``cells`` across the full 120 um square (quarter domain). The tests and
-    the grid-convergence benchmark use it."""
+    (W_d = 22 mJ/m^2), ``cells`` across the full 120 um square (quarter domain). At the default
+    160 cells (dx = 0.75 um) the contact-line zone E* h*^2 / W = 1.54 um spans 2.05 cells
+    (resolved); below 156 cells it is not (a ResolutionWarning). The tests and the
+    grid-convergence benchmark use it."""
     return Config.from_dict({
         "elastomer": {"radius": 0.28e-3},
         "load": {"force": 3.7e-4},
@@ -116,20 +129,20 @@ def run_case(config, out_dir):
     return run_one(config, out_dir)
 
 
-def figure_sweep(periods, quick=True):
+def figure_sweep(periods, setting="small"):
     """The paper cases of ``periods`` as a :class:`filmflow.sweep.Sweep` over
     ``substrate.period`` (zip mode), each in the folder :func:`case_name`."""
     from .sweep import Case, Sweep
 
-    cases = tuple(Case(case_name(p), {"substrate.period": p}, case_config(p, quick)) for p in periods)
+    cases = tuple(Case(case_name(p), {"substrate.period": p}, case_config(p, setting)) for p in periods)
     return Sweep(cases, ("substrate.period",), "zip", {"substrate.period": list(periods)})
 
 
-def run_cases(periods, out_dir, quick=True, workers=2, scheduler=None, log=print):
+def run_cases(periods, out_dir, setting="small", workers=2, scheduler=None, log=print):
     """Run the cases of ``periods`` under ``out_dir`` as a Dask sweep (:func:`filmflow.sweep.run_sweep`:
     ``workers`` local processes or the ``scheduler`` at an address); return ``{name: row}``
     of ``summary.csv`` (``status``, ``message``, ``t_nuc``, ...)."""
     from .sweep import run_sweep
 
-    rows, _ = run_sweep(figure_sweep(periods, quick), out_dir, scheduler=scheduler, workers=workers, log=log)
+    rows, _ = run_sweep(figure_sweep(periods, setting), out_dir, scheduler=scheduler, workers=workers, log=log)
     return {row["case"]: row for row in rows}

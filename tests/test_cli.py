@@ -146,10 +146,9 @@ def test_sigterm_keeps_the_last_state_and_a_summary(tmp_path):
 
 
 @pytest.mark.slow
-def test_demo_runs_in_two_minutes_with_figures(tmp_path):
-    start = time.perf_counter()
+def test_demo_runs_with_figures(tmp_path):
+    # its wall time is a benchmark's (README), not a test's
     assert main(["demo", "--out", str(tmp_path), "--quiet"]) == 0
-    assert time.perf_counter() - start < 120
     for name in ("map_h.png", "dewetting.png", "profiles.png"):
         assert (tmp_path / name).exists()
 
@@ -158,7 +157,7 @@ def test_paper_bad_input_exits_2_before_any_work(capsys, tmp_path):
     assert main(["paper", "--figure", "7", "--out", str(tmp_path / "p"), "--jobs", "0"]) == 2
     assert "--jobs must be >= 1, got 0" in capsys.readouterr().err
     (tmp_path / "file").write_text("")
-    assert main(["paper", "--figure", "5", "--out", str(tmp_path / "file"), "--quick"]) == 2
+    assert main(["paper", "--figure", "5", "--out", str(tmp_path / "file"), "--setting", "small"]) == 2
     assert "is not a directory" in capsys.readouterr().err
     with pytest.raises(SystemExit) as exit_info:
         main(["paper", "--figure", "6", "--out", str(tmp_path / "p")])

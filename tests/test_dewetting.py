@@ -2,14 +2,11 @@
 and its growth (docs/model.md sections 3, 7), on :func:`filmflow.paper.small_flat_case` (the demo's
 contact, a = 35 um at p0 = 145 kPa, h* = 50 nm, a 6 um defect of theta_d = 90 deg).
 
-Resolution, stated rather than hidden: the contact-line zone E* h*^2 / W = 1.5 um spans 0.82
-cells at 64 cells (1.6 at 128), below the 2 cells the configuration warns about, so the grid
-pins the contact line and the speed of the spot is not converged. The claims below are the
-ones that hold on any grid: where the spot nucleates (the defect, and nowhere without it),
-the symmetry of the discrete equations, a dry area that never shrinks and the load balance.
-The growth rate is claimed only by the refinement test (marked slow), as a grid-to-grid
-agreement. A resolved case (h* = 80 nm, 2.1 cells at 64) dewets differently: a dry ring at
-the rim of the dimple joins the spot and the whole contact dries at t = 0.38 s."""
+Resolved: at the default 160 cells (dx = 0.75 um) the contact-line zone E* h*^2 / W = 1.54 um
+spans 2.05 cells and no ResolutionWarning is raised (the tests below would show one). The
+growth rate is claimed by the refinement test (marked slow): 160 -> 320 cells.
+(At 64 cells, 0.82 cells across the zone, the grid pinned the contact line: 64 and 128 cells
+differed by 4-12% in sqrt(A_spot).)"""
 
 import math
 
@@ -48,9 +45,6 @@ class MemoryWriter:
 
 def simulate(changes):
     cfg = FLAT.updated({"output": {"every": 1}, **changes})
-    # under-resolved on purpose (module docstring): the ResolutionWarning is shown, and the
-    # claims here (where the spot nucleates, symmetry, monotone area, equilibrium) do not rest
-    # on the contact line's position
     model = build_model(cfg)
     writer = MemoryWriter()
     summary = run(model, writer)
@@ -108,20 +102,20 @@ def test_full_plane_keeps_the_mirror_symmetry_of_a_symmetric_case():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason=(
-    "64 and 128 cells both under-resolve the contact-line zone (0.82 and 1.6 cells): with the "
-    "error-controlled steps sqrt(A_spot) differs by 4-12% at t = 0.3-0.6 s (3-8% at "
-    "time.tolerance = 1e-4), the coarse spot pinned by the grid; the claim needs a resolved "
-    "pair of grids (issue 11)"))
 def test_dry_spot_growth_converges_under_grid_refinement(flat):
-    """64 -> 128 cells (dx = 1.9 -> 0.94 um): sqrt(A_spot)(t) agrees within 5% once the spot
-    has outgrown the defect (t >= 0.3 s; before, the coarse grid merges the first dry ring
-    at the defect edge into a disc earlier). Measured: 1-4% (docs/validation.md section 6)."""
+    """160 -> 320 cells (dx = 0.75 -> 0.375 um, 2.05 -> 4.1 cells across the contact-line zone):
+    sqrt(A_spot)(t) agrees within 1.5% from t = 0.2 s (the spot twice the defect's area) to 0.6 s,
+    and t_nuc within 2%. Measured: <= 0.6% (1.5% at 0.1 s, where the spot still has the defect's
+    size); t_nuc 0.03832 / 0.03823 s. The under-resolved pair 64 -> 128 differed by 4-12%."""
     _, coarse_rows, _ = flat
-    _, fine_rows, _ = simulate({"domain": {"cells": 128}})
-    times = np.array([0.3, 0.4, 0.5, 0.6])
+    _, fine_rows, _ = simulate({"domain": {"cells": 320}})
+    times = np.array([0.2, 0.3, 0.4, 0.5, 0.6])
 
     def spot(rows):
         return np.interp(times, [r["time"] for r in rows], np.sqrt([r["A_spot"] for r in rows]))
 
-    assert np.abs(spot(coarse_rows) / spot(fine_rows) - 1).max() < 0.05
+    def t_nuc(rows):
+        return next(r["time"] for r in rows if r["A_dry"] > 0)
+
+    assert np.abs(spot(coarse_rows) / spot(fine_rows) - 1).max() < 0.015
+    assert t_nuc(coarse_rows) == pytest.approx(t_nuc(fine_rows), rel=0.02)
