@@ -8,10 +8,10 @@
 sqrt(A_spot) and r_cl_axis at common times (interpolated) with the wall time, steps and
 fixed-point iterations. ``full-step`` times the first steps of the full-settings d_p = 25 um
 case (the paper's a = 250 um; 410k cells on the quarter) to estimate what a full run costs.
-The wall time of ``filmflow paper --figure 7 --quick`` is measured with the command itself
+The wall time of ``filmflow paper --figure 7 --setting small`` is measured with the command itself
 (it prints it); ``cases DIR`` prints the table of docs/benchmarks.md section 4 from the runs that
-command left in DIR. Resolution warnings are shown (the quick settings and small_flat_case
-under-resolve the contact-line zone).
+command left in DIR. Resolution warnings are shown (small_flat_case at fewer than 160
+cells under-resolves the contact-line zone).
 """
 
 import argparse
@@ -47,7 +47,7 @@ def convergence(cells_list, times=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)):
 
 
 def full_step(steps):
-    cfg = case_config(25e-6, quick=False)
+    cfg = case_config(25e-6, "full")
     start = time.perf_counter()
     model = build_model(cfg)
     state = model.initial_state()

@@ -6,7 +6,7 @@
     filmflow plot DIR [--time T]            (figures also works)
     filmflow movie DIR [--out FILE.mp4|FILE.gif] [--fps N]
     filmflow sweep SWEEP.toml --out DIR [--scheduler ADDRESS] [--workers N]
-    filmflow paper --figure 5|7|8 --out DIR [--quick] [--jobs N] [--scheduler ADDRESS]
+    filmflow paper --figure 5|7|8 --out DIR [--setting small|full] [--jobs N] [--scheduler ADDRESS]
     filmflow compare CONFIG.toml --out DIR [--json] [--tolerances 1e-4,1e-6,1e-8]
 
 Bad input (configuration, output directory) is reported on stderr with exit code 2 before
@@ -204,13 +204,13 @@ def _paper(args):
         raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
     out = _check_out(args.out)
     periods = FIGURE_PERIODS[args.figure]
-    _log(args, f"figure {args.figure}: {len(periods)} cases ({'quick' if args.quick else 'full'} settings) "
+    _log(args, f"figure {args.figure}: {len(periods)} cases ({args.setting} settings) "
                f"in {out}, {args.jobs} process(es)")
     start = time.perf_counter()
-    results = run_cases(periods, out, quick=args.quick, workers=args.jobs, scheduler=args.scheduler,
+    results = run_cases(periods, out, setting=args.setting, workers=args.jobs, scheduler=args.scheduler,
                         log=lambda line: _log(args, line))
     good = [name for name, r in results.items() if r.get("status") == "completed"]
-    options = {"levels": FIGURE5_LEVELS["quick" if args.quick else "full"]} if args.figure == 5 else {}
+    options = {"levels": FIGURE5_LEVELS[args.setting]} if args.figure == 5 else {}
     for path in FIGURES[args.figure](out, good, **options):
         _log(args, f"wrote {path}")
     _log(args, f"{time.perf_counter() - start:.0f} s wall time")
@@ -276,7 +276,9 @@ def _parser():
     p = sub.add_parser("paper", help="run the paper's cases for Fig. 5, 7 or 8 and draw the figure")
     p.add_argument("--figure", type=int, choices=(5, 7, 8), required=True, help="paper figure")
     p.add_argument("--out", required=True, help="output directory (one sub-directory per case, reused)")
-    p.add_argument("--quick", action="store_true", help="coarse settings: minutes instead of hours per case")
+    p.add_argument("--setting", choices=("small", "full"), default="full",
+                   help="full: the paper's 250 um contact (hours per case); small: a 40 um contact at the same "
+                        "resolution (minutes per case)")
     p.add_argument("--jobs", type=int, default=2, help="worker processes of the local Dask cluster (default 2)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
