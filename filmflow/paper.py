@@ -32,8 +32,8 @@ FIGURE_PERIODS = {5: PERIODS[:-1], 7: PERIODS, 8: PERIODS[:-1]}
 """The cases each figure needs."""
 
 # Fig. 5's moments r_cl_axis / h_p: the paper's, and smaller ones for the small contact
-# (a = 40 um: the spot cannot pass r_cl/h_p = 40)
-FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "small": (5, 10, 15, 20, 30)}
+# (a = 40 um: the rim of the contact dries and the spot joins it at r_cl_axis = 7-22 um)
+FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "small": (6, 8, 10, 15, 20)}
 
 # a/R of the paper (a = 250 um, R = 2 mm): keeps p0 = 2 E* a / (pi R) = 145 kPa at any a
 CONTACT_OVER_RADIUS = 0.125

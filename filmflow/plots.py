@@ -244,7 +244,8 @@ def _snapshot_at_radius(run_dir, radius):
 
 
 def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS):
-    """Film-thickness maps when ``r_cl_axis / h_p`` = ``levels``, one row per case, one colour bar."""
+    """Film-thickness maps when ``r_cl_axis / h_p`` = ``levels``, one row per case, one colour bar;
+    the dry spot outlined in red, pillar tops in white, the time in each panel."""
     from matplotlib.colors import LogNorm
 
     out_dir = pathlib.Path(out_dir)
@@ -255,7 +256,8 @@ def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS):
     mesh = None
     for row, name in zip(axes, names):
         # zoom onto the contact spot (1.2 Hertz radii), where the dry spot grows
-        view = 1.2 * UM * Config.from_toml(out_dir / name / "config.toml").hertz_contact_radius
+        config = Config.from_toml(out_dir / name / "config.toml")
+        view = 1.2 * UM * config.hertz_contact_radius
         for ax, level in zip(row, levels):
             frame = _snapshot_at_radius(out_dir / name, level * pillar_height)
             ax.set_xticks([])
@@ -265,6 +267,11 @@ def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS):
             else:
                 mesh = ax.pcolormesh(frame["x"] * UM, frame["y"] * UM, frame["h"].values, shading="auto",
                                      cmap="viridis", norm=norm)
+                # the spot's outline: in a small contact the whole film nears h* and the colour
+                # alone does not show which part is dry
+                _overlay(ax, frame, config, float(frame["contact_radius"]))
+                ax.text(0.03, 0.97, f"{float(frame['time']):.2f} s", color="w", fontsize=7, va="top",
+                        transform=ax.transAxes)
                 ax.set_xlim(-view, view)
                 ax.set_ylim(-view, view)
                 ax.set_aspect("equal")
