@@ -8,7 +8,8 @@ edge s_p = 2.5 um over 4 cells of dx = 0.625 um, h* = 50 nm: the contact-line zo
 E* h*^2 / W = 1.54 um spans 2.5 cells), quarter domain:
 
 - ``small``: a contact radius a = 40 um (R = 0.32 mm), 100^2 to 160^2 cells on the quarter:
-  minutes per case. The dry spot grows from the defect to the contact edge.
+  minutes per case. The dry spot grows in its first unit cell, then joins the contact's rim,
+  which drains dry by itself (at r_cl_axis = 7-22 um).
 - ``full``: the paper's a = 250 um (R = 2 mm, F = 18.9 mN): 410k cells on the quarter, hours
   per case. The dimple's rim dries before the spot has grown (docs/benchmarks.md section 4).
 
