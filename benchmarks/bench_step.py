@@ -1,7 +1,7 @@
 """The coupled step's cost and iteration count against the grid (issue 10's targets 2 and 3).
 
     python benchmarks/bench_step.py [--cells 128 256 512 1024] [--steps 8] [--phase squeeze dewetting]
-                                    [--order 2] [--json out.json]
+                                    [--order 2] [--set NAME=VALUE ...] [--json out.json]
 
 Each case runs the driver's loop (error-controlled steps of ``--order``, predictor, the production fixed point)
 for ``--steps`` accepted steps and reports fixed-point iterations per accepted step,
@@ -91,10 +91,20 @@ def advance(model, control, state, dt, n=None, until=None):
                            wall=time.perf_counter() - t_wall)
 
 
-def measure(phase, cells, steps, order=2):
+def set_scheme(scheme, settings):
+    """Set FixedPoint attributes from ``{name: value}`` (a lever to measure), each cast to the
+    type of the attribute's default; an unknown name is an error."""
+    for name, value in settings.items():
+        if not hasattr(scheme, name):
+            raise ValueError(f"--set: the fixed point has no setting {name!r}")
+        setattr(scheme, name, type(getattr(scheme, name))(float(value)))
+
+
+def measure(phase, cells, steps, order=2, settings=None):
     # a cost benchmark: a ResolutionWarning (the dewetting case's contact-line zone) is shown
     cfg, t_start = phase_config(phase, cells)
     model = coupling.build_model(cfg)
+    set_scheme(model.scheme, settings or {})
     state = model.initial_state()
     control = StepController(tolerance=cfg.time.tolerance, dt_max=cfg.time.dt_max, order=order)
     dt = cfg.time.dt_initial
@@ -131,15 +141,18 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=8)
     ap.add_argument("--phase", nargs="+", default=["squeeze", "dewetting"], choices=["squeeze", "dewetting"])
     ap.add_argument("--order", type=int, default=2, choices=[1, 2], help="1 backward Euler, 2 BDF2")
+    ap.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE",
+                    help="FixedPoint settings to change, e.g. thin_window=0.5")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
+    settings = dict(item.split("=", 1) for item in args.set)
     rows = []
     print("| phase | cells (solved) | t (s) | steps (rejected) | iterations / step | ms / iteration | "
           "elastic | assembly | film solve | residual | other | GMRES / solve (film, traction form) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for phase in args.phase:
         for cells in args.cells:
-            r = measure(phase, cells, args.steps, args.order)
+            r = measure(phase, cells, args.steps, args.order, settings)
             rows.append(r)
             p = {k: 1e3 * v for k, v in r["parts"].items()}
             print(f"| {phase} | {cells}^2 ({r['solved']}) | {r['t0']:.3g}-{r['t1']:.3g} | {r['steps']} ({r['rejected']}) "

@@ -21,18 +21,19 @@ residual R of paper eq 2 is exact at every iterate. Each iteration:
    taken in the relative change of h.
 
 Converged when the change ``RMS(dh / h)`` is below ``tolerance`` (and its largest cell below
-``max_norm_factor`` times that), and the residual's guard holds: ``R dt / h`` averaged over
-patches of ``patch_fraction L`` (L the domain's half-width; one cell up to 128^2 full cells),
-RMS over the patches below ``residual_factor * tolerance`` and the largest patch below
-``max_norm_factor`` times that (RMS alone let single cells sit at 12-27x the tolerance). The
+``max_norm_factor`` times that), and the residual's guard holds: the relative mass balance
+``sum(R dt) / sum(h)`` over patches of ``patch_fraction L`` (L the domain's half-width; one cell,
+``R dt / h``, up to 128^2 full cells), RMS over the patches below ``residual_factor * tolerance``
+and the largest patch below ``max_norm_factor`` times that (RMS alone let single cells sit at
+12-27x the tolerance). The
 change is the increment, the residual through the preconditioner: near the solution it is the
 error of h, within a factor 1-3 (traced against tightly converged steps). The residual weighs an
 error of wavenumber k by ``1 + dt M E* k^3 / 2``, the cube of the grid's wavenumber: held to the
 tolerance cell by cell it over-solved the grid-scale modes (4x the error at 128^2, ~100x at
-1024^2) and made the count grow with the grid. The patch mean is a relative mass balance of a
-patch of fixed size; it keeps the long waves, where the residual is the error itself and the change
-(through a local stiffness too stiff there) under-reads it, and drops the grid-scale modes the
-change already measures. A step is given up early when its residual has grown ``diverge_factor``
+1024^2) and made the count grow with the grid. The balance of a patch of fixed size keeps the
+long waves, where the residual is the error itself and the change (through a local stiffness
+too stiff there) under-reads it, and drops the grid-scale modes the change already measures;
+weighed by volume, it does not let the dry cells (h ~ h*) decide (see patch_balance). A step is given up early when its residual has grown ``diverge_factor``
 times above its best, or when its contraction rate cannot reach the tolerance within
 ``max_iterations``. Every linear solve is checked; a failed one rejects the step.
 
@@ -92,6 +93,18 @@ PENALTY = 1e6
 
 def _rms(a):
     return float(np.sqrt(np.mean(a**2)))
+
+
+def patch_balance(r_dt, h, p):
+    """The relative mass balance of each ``p x p`` patch of cells: the volume the step's mass
+    balance misses over the patch, ``sum(R dt)``, over the patch's liquid volume, ``sum(h)``
+    (m/m); ``R dt / h`` cell by cell for p <= 1. Thin (dry) cells weigh by their volume: the
+    mean of the cells' own ``R dt / h`` weighed a dry cell's residual by ``h_wet / h*`` and, on
+    the paper-scale contact with its dry valleys, read ~400x the error of h, the balance
+    13-16x."""
+    if p <= 1:
+        return r_dt / h
+    return patch_means(r_dt, p) / patch_means(h, p)
 
 
 def patch_means(a, p):
@@ -302,7 +315,7 @@ class FixedPoint:
             rel = r * dt / h
             residual = _rms(rel)
             # the guard: the relative mass balance of patches of a fixed size
-            patched = patch_means(rel, self._patch)
+            patched = patch_balance(r * dt, h, self._patch)
             guard, largest = _rms(patched), float(np.max(np.abs(patched)))
             if previous is not None and residual > self.backtrack_growth * previous[2] and stats["backtracks"] < 4:
                 # the update overshot (the increment operator is a local model of the

@@ -81,6 +81,24 @@ def test_patch_means_are_the_mass_balance_of_each_patch():
     np.testing.assert_allclose(patch_means(np.full((8, 8), 3.0), 2), 3.0)
 
 
+def test_patch_balance_is_the_missing_volume_over_the_liquid_volume_of_each_patch():
+    # the guard: over each patch, the volume the mass balance misses (sum of R dt) over the
+    # volume of liquid (sum of h); a thin cell weighs by its volume, not by its relative residual
+    from filmflow.fixedpoint import patch_balance
+
+    rng = np.random.default_rng(4)
+    h = rng.uniform(0.05, 2.0, size=(8, 8))
+    r_dt = rng.normal(size=(8, 8)) * h * 1e-3
+    b = patch_balance(r_dt, h, 4)
+    assert b[1, 0] == pytest.approx(r_dt[4:, :4].sum() / h[4:, :4].sum())
+    np.testing.assert_allclose(patch_balance(r_dt, h, 1), r_dt / h)
+    # one dry cell (h = 1e-3 of its neighbours) with a relative residual of 1 in a patch whose
+    # wet cells balance exactly: the cell mean would read 1/16, the balance ~1e-3/16
+    h, r_dt = np.ones((4, 4)), np.zeros((4, 4))
+    h[0, 0], r_dt[0, 0] = 1e-3, 1e-3
+    assert patch_balance(r_dt, h, 4)[0, 0] == pytest.approx(1e-3 / (15 + 1e-3))
+
+
 def test_a_diverging_fixed_point_stops_early():
     # a plain fixed point (no mixing) with the film-form increment only, on a long step:
     # it diverges, and must say so long before max_iterations
