@@ -142,7 +142,7 @@ def main(argv=None):
     ap.add_argument("--phase", nargs="+", default=["squeeze", "dewetting"], choices=["squeeze", "dewetting"])
     ap.add_argument("--order", type=int, default=2, choices=[1, 2], help="1 backward Euler, 2 BDF2")
     ap.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE",
-                    help="FixedPoint settings to change, e.g. thin_window=0.5")
+                    help="FixedPoint settings to change, e.g. residual_factor=5 thin_fraction=0.25")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     settings = dict(item.split("=", 1) for item in args.set)

@@ -25,16 +25,16 @@ Converged when the change ``RMS(dh / h)`` is below ``tolerance`` (and its larges
 ``sum(R dt) / sum(h)`` over patches of ``patch_fraction L`` (L the domain's half-width; one cell,
 ``R dt / h``, up to 128^2 full cells), RMS over the patches below ``residual_factor * tolerance``
 and the largest patch below ``max_norm_factor`` times that (RMS alone let single cells sit at
-12-27x the tolerance). The
-change is the increment, the residual through the preconditioner: near the solution it is the
-error of h, within a factor 1-3 (traced against tightly converged steps). The residual weighs an
-error of wavenumber k by ``1 + dt M E* k^3 / 2``, the cube of the grid's wavenumber: held to the
-tolerance cell by cell it over-solved the grid-scale modes (4x the error at 128^2, ~100x at
-1024^2) and made the count grow with the grid. The balance of a patch of fixed size keeps the
-long waves, where the residual is the error itself and the change (through a local stiffness
-too stiff there) under-reads it, and drops the grid-scale modes the change already measures;
-weighed by volume, it does not let the dry cells (h ~ h*) decide (see patch_balance). A step is given up early when its residual has grown ``diverge_factor``
-times above its best, or when its contraction rate cannot reach the tolerance within
+12-27x the tolerance). The change is the increment, the residual through the preconditioner:
+near the solution it is the error of h, within a factor 1-3 (traced against tightly converged
+steps). The residual weighs an error of wavenumber k by ``1 + dt M E* k^3 / 2``, the cube of the
+grid's wavenumber: held to the tolerance cell by cell it over-solved the grid-scale modes (4x
+the error at 128^2, ~100x at 1024^2) and made the count grow with the grid. The balance of a
+patch of fixed size keeps the long waves, where the residual is the error itself and the change
+(through a local stiffness too stiff there) under-reads it, and drops the grid-scale modes the
+change already measures; weighed by volume, it does not let the dry cells (h ~ h*) decide
+(patch_balance). A step is given up early when its residual has grown ``diverge_factor`` times
+above its best, or when its contraction rate cannot reach the tolerance within
 ``max_iterations``. Every linear solve is checked; a failed one rejects the step.
 
 The rigid sphere (no elastomer, h = D + g0) is one scalar equation solved by the secant

@@ -30,6 +30,11 @@ def test_cases_keep_the_paper_material_array_and_contact_pressure(period, settin
     assert cfg.domain.half_width > 1.5 * cfg.hertz_contact_radius
 
 
+def test_an_unknown_setting_is_refused_by_name():
+    with pytest.raises(ValueError, match=r"setting must be one of \['full', 'small'\].*'quick'"):
+        paper.case_config(25e-6, "quick")
+
+
 def test_a_completed_run_of_the_same_config_is_reused_and_another_is_not(tmp_path):
     cfg = paper.case_config(25e-6)
     out = tmp_path / "dp025"
