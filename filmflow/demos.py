@@ -35,7 +35,7 @@ def dewetting():
     the origin; stops when the dry spot reaches the contact-spot edge, a snapshot every step.
     Measured (shared 2-core machine, load ~8): nucleation at t = 0.042 s, the edge at 0.39 s,
     114 steps (15 rejected), 65 s wall."""
-    return case_config(DEWETTING_PERIOD, settings=DEWETTING_SETTINGS)
+    return case_config(DEWETTING_PERIOD, DEWETTING_SETTINGS)
 
 
 DEMOS = {"squeeze": squeeze, "dewetting": dewetting}
