@@ -7,9 +7,10 @@ Runs the driver's loop (bench_step.advance: error-controlled BDF2 steps, the pre
 ``--steps`` accepted steps (after t = 0.04 s for the dewetting phase), then solves the next step
 twice from the same base and predictor: once to 1e-11 (the reference) and once to 1e-9,
 recording every iterate's film. Prints per iteration the RMS relative error of the iterate's h
-against the reference, the cell RMS residual ``RMS(R dt / h)``, the patch guard (the residual
-averaged over patches of L/64), its largest patch, and the change ``RMS(dh / h)``: the change
-tracks the error, the cell residual over-weights the grid-scale modes by ``dt M E* k^3 / 2``.
+against the reference, the cell RMS residual ``RMS(R dt / h)``, the patch guard (the relative
+mass balance sum(R dt) / sum(h) over patches of L/64), its largest patch, and the change
+``RMS(dh / h)``: the change tracks the error, the cell residual over-weights the grid-scale
+modes by ``dt M E* k^3 / 2``.
 """
 
 import argparse

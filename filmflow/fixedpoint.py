@@ -312,10 +312,11 @@ class FixedPoint:
             pi, dpi = e.disjoining_pressure(h)
             p = q - pi
             r, net_div = e.residual(h, p, q, state.h, u_old, dt)
-            rel = r * dt / h
+            r_dt = r * dt
+            rel = r_dt / h
             residual = _rms(rel)
             # the guard: the relative mass balance of patches of a fixed size
-            patched = patch_balance(r * dt, h, self._patch)
+            patched = patch_balance(r_dt, h, self._patch)
             guard, largest = _rms(patched), float(np.max(np.abs(patched)))
             if previous is not None and residual > self.backtrack_growth * previous[2] and stats["backtracks"] < 4:
                 # the update overshot (the increment operator is a local model of the
