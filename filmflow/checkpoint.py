@@ -63,7 +63,8 @@ def save(path, checkpoint):
     ``checkpoint``: dict with ``state`` (FilmState), ``controller`` (the controller's
     ``state_dict()``: numbers and numpy arrays), ``driver`` (JSON-able dict), ``steps``,
     ``rejected``, ``iterations`` (int), ``outflow`` (m^3), ``rows`` (diagnostics dicts),
-    ``snapshots`` (ints), ``config`` (Config), ``version`` (str).
+    ``snapshots`` (ints), ``config`` (Config), ``version`` (str); optional ``rejections``
+    (JSON-able dicts) and ``wall_time`` (s, the run's so far).
     """
     from .state import FilmState
 
@@ -81,6 +82,7 @@ def save(path, checkpoint):
         "steps": int(checkpoint["steps"]), "rejected": int(checkpoint["rejected"]),
         "iterations": int(checkpoint["iterations"]), "outflow": float(checkpoint["outflow"]),
         "snapshots": [int(k) for k in checkpoint["snapshots"]], "columns": list(COLUMNS),
+        "rejections": list(checkpoint.get("rejections", [])), "wall_time": float(checkpoint.get("wall_time", 0.0)),
     }
     # floats through repr (json): round-trips exactly; the rows as one float64 table
     meta_text = json.dumps(meta, default=_plain)
@@ -126,7 +128,9 @@ def load(path):
     controller = {**meta["controller"], **{k[len(_CONTROLLER):]: v for k, v in data.items()
                                            if k.startswith(_CONTROLLER)}}
     return {**{k: meta[k] for k in ("version", "config", "driver", "steps", "rejected", "iterations", "outflow",
-                                    "snapshots")}, "controller": controller, "state": state, "rows": rows}
+                                    "snapshots")}, "controller": controller, "state": state, "rows": rows,
+            # absent from checkpoints written before they were kept
+            "rejections": meta.get("rejections", []), "wall_time": meta.get("wall_time", 0.0)}
 
 
 def load_matching(path, config):

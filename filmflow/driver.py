@@ -34,9 +34,12 @@ from .stepcontrol import StepController
 class RunSummary:
     """How a run went. ``status`` "completed", "failed" or "interrupted"; ``steps`` accepted
     steps; ``rejected`` retried ones; ``iterations`` fixed-point iterations of all attempts;
-    ``wall_time`` (s); ``final_state`` the last accepted state; ``rows`` the diagnostics rows
-    (the initial state first); ``snapshots`` the steps whose fields were written;
-    ``resumed_after`` the accepted steps of the checkpoint the run was resumed from, if any."""
+    ``wall_time`` (s) of this call; ``wall_time_total`` (s) of the run's every leg (resumes
+    added up); ``final_state`` the last accepted state; ``rows`` the diagnostics rows (the
+    initial state first); ``snapshots`` the steps whose fields were written; ``rejections``
+    one dict per rejected attempt (``time`` it started from and ``dt`` in s, its fixed-point
+    ``iterations``, the ``reason``); ``resumed_after`` the accepted steps of the checkpoint
+    the run was resumed from, if any."""
 
     status: str
     message: str
@@ -49,6 +52,8 @@ class RunSummary:
     snapshots: list = field(default_factory=list)
     dewetting: dict = None
     resumed_after: int = None
+    wall_time_total: float = 0.0
+    rejections: list = field(default_factory=list)
 
     def to_dict(self):
         """The JSON-able part (no arrays); the dewetting keys (``t_nuc``, ``t_edge``,
@@ -95,6 +100,11 @@ class Progress:
             self._bar.refresh()
         else:
             self._bar.update(0)  # redraws at most every mininterval
+
+    def note(self, message):
+        """A line above the bar (a rejected step and why)."""
+        if self._bar is not None:
+            self._bar.write(message, file=self._bar.fp)
 
     def close(self):
         if self._bar is not None:
@@ -144,7 +154,8 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
             "state": summary.final_state, "controller": control.state_dict(),
             "driver": {"dt": dt, "retries": retries}, "steps": summary.steps, "rejected": summary.rejected,
             "iterations": summary.iterations, "outflow": outflow, "rows": summary.rows,
-            "snapshots": summary.snapshots, "config": cfg, "version": __version__})
+            "snapshots": summary.snapshots, "config": cfg, "version": __version__,
+            "rejections": summary.rejections, "wall_time": wall_before + _time.perf_counter() - t_wall})
 
     def snapshot(state, index):
         if writer is not None and index not in written:
@@ -154,6 +165,7 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
     def finish(status, message):
         summary.status, summary.message = status, message
         summary.wall_time = _time.perf_counter() - t_wall
+        summary.wall_time_total = wall_before + summary.wall_time
         if cfg.wetting.enabled:
             summary.dewetting = dewetting_summary(summary.rows, cfg.substrate.pillar_height)
         if summary.final_state is not None:
@@ -172,11 +184,14 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
         summary.iterations, outflow = checkpoint["iterations"], checkpoint["outflow"]
         summary.rows, summary.snapshots = list(checkpoint["rows"]), list(checkpoint["snapshots"])
         summary.resumed_after = summary.steps
+        summary.rejections = list(checkpoint.get("rejections", []))
+        wall_before = float(checkpoint.get("wall_time", 0.0))
         written.update(summary.snapshots)
         control.load_state_dict(checkpoint["controller"])
     else:
         state = model.initial_state()
         outflow = 0.0
+        wall_before = 0.0
     if not _finite(state):
         raise RunError(finish("failed", "the initial state has non-finite values").message, summary)
     summary.final_state = state
@@ -234,6 +249,10 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                             reason = f"local error {control.last_error:.3g} > time.tolerance = {control.tolerance:g}"
                     if not ok or not accepted:
                         summary.rejected += 1
+                        summary.rejections.append({"time": float(state.time), "dt": float(dt_try),
+                                                   "iterations": attempt_iterations, "reason": reason})
+                        bar.note(f"step {summary.steps + 1} rejected {where[:where.index(' (')]} (dt = {dt_try:.3g} s, "
+                                 f"{attempt_iterations} iterations): {reason}")
                         retries += 1
                         dt = control.failed(dt_try) if not ok else dt_next
                         if retries > T.max_retries or dt < T.dt_min:

@@ -92,6 +92,11 @@ def test_non_converged_steps_are_retried_shorter():
     accepted = np.diff([r["time"] for r in s.rows])
     assert accepted.max() <= 0.01 * (1 + 1e-12)
     assert s.iterations >= sum(r["fixed_point_iterations"] for r in s.rows)
+    # every rejected attempt is kept with where it started, how long it was and why it failed
+    assert len(s.rejections) == s.rejected
+    assert all(r["dt"] > 0.01 and r["reason"] for r in s.rejections)
+    times = [r["time"] for r in s.rows]
+    assert all(any(r["time"] == t for t in times) for r in s.rejections)
 
 
 def test_local_error_estimate_matches_backward_euler_error():

@@ -169,5 +169,7 @@ def test_interrupt_and_resume_of_a_pure_step_is_bit_identical_with_rejections(tm
     with RunWriter(tmp_path / "run", cfg, resume_steps=saved["steps"], resume_snapshots=saved["snapshots"]) as w:
         resumed = run(ExponentialDecayDouble(cfg, dt_converge=0.01), w, control=loose(), checkpoint=saved)
     assert (resumed.steps, resumed.rejected, resumed.iterations) == (ref.steps, ref.rejected, ref.iterations)
+    assert resumed.rejections == ref.rejections and len(ref.rejections) == ref.rejected
+    assert resumed.wall_time_total > resumed.wall_time
     np.testing.assert_array_equal(resumed.final_state.h, ref.final_state.h)
     assert_same_run(tmp_path / "ref", tmp_path / "run")
