@@ -27,8 +27,15 @@ so that ``err = dt_eff / (dt_eff + t_{n+1} - t_{n-k}) (h_{n+1} - P_k)`` (k = 1: 
 the local film thickness, ``E = RMS(err / h)`` (the thin film in the contact matters as much
 as the thick outer film). A step with ``E <= tolerance`` is accepted; the next step is
 ``dt * clip(safety (tolerance / E)^(1/(k+1)), shrink_limit, grow_limit)``; a step with a
-larger error is retried with that factor. The first step (no history) is accepted and grows
-by ``first_growth``. A step the solver could not do is retried ``shrink`` times shorter, and
+larger error is retried with that factor. Where the error grows from step to step (a film
+collapsing towards the precursor before a dry spot nucleates) that factor comes too late:
+the step after an accepted one is the smaller of it and Gustafsson's predictive factor
+
+    safety (dt_n / dt_{n-1}) (tolerance / E_n)^(1/(k+1)) (E_{n-1} / E_n)^(1/(k+1))
+
+(Gustafsson 1994, as in Hairer and Wanner's RADAU5; ``E_{n-1}`` the last accepted step's
+error, at least a hundredth of the tolerance), and a step after a rejected one does not grow.
+The first step (no history) is accepted and grows by ``first_growth``. A step the solver could not do is retried ``shrink`` times shorter, and
 the steps after it stay below the failed size (a ceiling that rises by ``ceiling_growth`` per
 accepted step): without it the accuracy control asked for the failed size again at once and
 every second attempt failed (113 of 253 attempts in a soft squeeze).
@@ -72,6 +79,7 @@ class StepController:
     shrink: float = 0.5
     first_growth: float = 1.5
     ceiling_growth: float = 1.2
+    predictive: bool = True
 
     def __post_init__(self):
         if not 0 < self.tolerance < 1:
@@ -87,6 +95,10 @@ class StepController:
         self.history = []  # accepted states before the current one, oldest first (at most `order`)
         self.last_error = None
         self.ceiling = math.inf  # below the last step the solver failed on
+        # the last accepted step (dt, error) for the predictive factor, and whether the
+        # attempt before this one was rejected
+        self.accepted_dt, self.accepted_error, self.rejected_last = None, None, False
+        self._pending = None
 
     def step_order(self):
         """The order k of the next step's error estimate: 0 on the first step (no estimate),
@@ -151,26 +163,48 @@ class StepController:
 
     def judge(self, state, new, dt):
         """(accepted, next dt) for a converged step of ``dt`` from ``state`` to ``new``."""
+        k = self.step_order()
         error = self.error(state, new)
         self.last_error = error
         accepted = error is None or error <= self.tolerance
-        return accepted, min(dt * self.factor(error, self.step_order()), self.dt_max, self.ceiling)
+        factor = self.factor(error, k)
+        if accepted and self.predictive and error:
+            if self.accepted_error is not None:
+                e = 1.0 / (k + 1)
+                gustafsson = (self.safety * dt / self.accepted_dt * (self.tolerance / error) ** e
+                              * (self.accepted_error / error) ** e)
+                factor = min(factor, max(self.shrink_limit, gustafsson))
+            if self.rejected_last:
+                factor = min(factor, 1.0)
+        if accepted:
+            self._pending = (dt, None if error is None else max(error, 1e-2 * self.tolerance))
+        else:
+            self.rejected_last = True
+        return accepted, min(dt * factor, self.dt_max, self.ceiling)
 
     def accept(self, state):
         """Record ``state`` (the state a step started from) as history for the next step."""
         self.history = (self.history + [state.copy()])[-self.order:]
         self.ceiling *= self.ceiling_growth
+        if self._pending is not None:
+            self.accepted_dt, self.accepted_error = self._pending
+            self._pending = None
+        self.rejected_last = False
 
     def failed(self, dt):
         """The next dt after a step the solver could not do."""
         self.ceiling = 0.9 * dt
+        self.rejected_last = True
         return dt * self.shrink
 
     # ---------------------------------------------------------------- checkpoints
     def state_dict(self):
         """The controller's state (plain floats and arrays) for a checkpoint."""
         d = {"last_error": -1.0 if self.last_error is None else float(self.last_error),
-             "ceiling": float(self.ceiling), "order": self.order, "history_length": len(self.history)}
+             "ceiling": float(self.ceiling), "order": self.order, "history_length": len(self.history),
+             "accepted_dt": -1.0 if self.accepted_dt is None else float(self.accepted_dt),
+             "accepted_error": -1.0 if self.accepted_error is None else float(self.accepted_error),
+             "rejected_last": float(self.rejected_last)}
         for i, s in enumerate(self.history):
             d.update({f"history{i}_time": float(s.time), f"history{i}_apex": float(s.apex)})
             d.update({f"history{i}_{name}": getattr(s, name) for name in FIELDS})
@@ -183,6 +217,10 @@ class StepController:
                              f"{self.order}")
         self.last_error = None if d.get("last_error", -1.0) < 0 else float(d["last_error"])
         self.ceiling = float(d.get("ceiling", math.inf))
+        # absent from checkpoints written before the predictive factor
+        self.accepted_dt = None if d.get("accepted_dt", -1.0) < 0 else float(d["accepted_dt"])
+        self.accepted_error = None if d.get("accepted_error", -1.0) < 0 else float(d["accepted_error"])
+        self.rejected_last = bool(d.get("rejected_last", 0.0))
         self.history = [FilmState(float(d[f"history{i}_time"]), apex=float(d[f"history{i}_apex"]),
                                   **{name: np.array(d[f"history{i}_{name}"]) for name in FIELDS})
                         for i in range(int(d.get("history_length", 0)))]

@@ -289,3 +289,35 @@ def test_an_interrupt_swallowed_inside_a_step_stops_the_run_after_that_step(tmp_
     assert len(model.calls) == 3
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] == 2
+
+
+class CollapseDouble(ExponentialDecayDouble):
+    """Test double: a uniform film thinning as dh/dt = -c / h, whose h^2 = h0^2 - 2 c t
+    collapses at T = h0^2 / (2 c) (1 s here), stepped by implicit Euler,
+    h_{n+1} = (h_n + sqrt(h_n^2 - 4 c dt)) / 2 (no real root: no convergence). Its local error
+    grows from step to step towards T, as a film's does before a dry spot nucleates."""
+
+    c = 0.5e-12
+
+    def step(self, state, dt, guess=None):
+        self.calls.append((state.time, dt))
+        disc = state.h**2 - 4 * self.c * dt
+        ok = bool((disc > 0).all())
+        h = (state.h + np.sqrt(np.maximum(disc, 0))) / 2 if ok else state.h
+        return StepResult(FilmState(state.time + dt, h, state.p, state.w, state.q, state.apex), dt, ok,
+                          iterations=5, residual=1e-9, outflow=0.0)
+
+
+def test_the_predictive_step_factor_avoids_the_rejections_of_a_growing_error():
+    runs = {}
+    for predictive in (False, True):
+        model = CollapseDouble(config(end=0.99, dt_max=0.1))
+        s = run(model, control=StepController(tolerance=1e-3, dt_max=0.1, predictive=predictive))
+        exact = math.sqrt(1e-12 - 2 * model.c * s.final_state.time)
+        runs[predictive] = (s.steps, s.rejected, abs(s.final_state.h.mean() / exact - 1))
+    (steps0, rejected0, err0), (steps1, rejected1, err1) = runs[False], runs[True]
+    # measured: 37 steps each; 20 rejected without the predictive factor, 0 with it; the
+    # final film 55% and 57% off the exact one (the collapse amplifies every local error)
+    assert rejected0 >= 10 and rejected1 <= rejected0 // 5
+    assert steps1 <= 1.1 * steps0 and err1 <= 1.1 * err0
+    assert StepController().predictive
