@@ -1,7 +1,8 @@
 """The coupled step's cost and iteration count against the grid (issue 10's targets 2 and 3).
 
     python benchmarks/bench_step.py [--cells 128 256 512 1024] [--steps 8] [--phase squeeze dewetting]
-                                    [--order 2] [--set NAME=VALUE ...] [--json out.json]
+                                    [--order 2] [--set NAME=VALUE ...] [--linear-tolerance 1e-2]
+                                    [--json out.json]
 
 Each case runs the driver's loop (error-controlled steps of ``--order``, predictor, the production fixed point)
 for ``--steps`` accepted steps and reports fixed-point iterations per accepted step,
@@ -60,11 +61,16 @@ class Timers:
         setattr(obj, name, timed)
 
 
-def phase_config(phase, cells):
-    """The Config of a phase (see the module docstring) and the time (s) it is measured from."""
+def phase_config(phase, cells, linear_tolerance=None):
+    """The Config of a phase (see the module docstring) and the time (s) it is measured from;
+    ``linear_tolerance`` (solver.linear_tolerance) if given."""
     if phase == "squeeze":
-        return squeeze_config(cells), 0.0
-    return paper.small_flat_case(cells=cells, end=1.0), 0.04
+        cfg, t_start = squeeze_config(cells), 0.0
+    else:
+        cfg, t_start = paper.small_flat_case(cells=cells, end=1.0), 0.04
+    if linear_tolerance is not None:
+        cfg = cfg.updated({"solver": {"linear_tolerance": linear_tolerance}})
+    return cfg, t_start
 
 
 def advance(model, control, state, dt, n=None, until=None):
@@ -100,9 +106,9 @@ def set_scheme(scheme, settings):
         setattr(scheme, name, type(getattr(scheme, name))(float(value)))
 
 
-def measure(phase, cells, steps, order=2, settings=None):
+def measure(phase, cells, steps, order=2, settings=None, linear_tolerance=None):
     # a cost benchmark: a ResolutionWarning (the dewetting case's contact-line zone) is shown
-    cfg, t_start = phase_config(phase, cells)
+    cfg, t_start = phase_config(phase, cells, linear_tolerance)
     model = coupling.build_model(cfg)
     set_scheme(model.scheme, settings or {})
     state = model.initial_state()
@@ -143,6 +149,8 @@ def main(argv=None):
     ap.add_argument("--order", type=int, default=2, choices=[1, 2], help="1 backward Euler, 2 BDF2")
     ap.add_argument("--set", nargs="*", default=[], metavar="NAME=VALUE",
                     help="FixedPoint settings to change, e.g. residual_factor=5 thin_fraction=0.25")
+    ap.add_argument("--linear-tolerance", type=float, default=None,
+                    help="solver.linear_tolerance of both increment forms' GMRES (default: the Config's)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     settings = dict(item.split("=", 1) for item in args.set)
@@ -152,7 +160,7 @@ def main(argv=None):
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for phase in args.phase:
         for cells in args.cells:
-            r = measure(phase, cells, args.steps, args.order, settings)
+            r = measure(phase, cells, args.steps, args.order, settings, args.linear_tolerance)
             rows.append(r)
             p = {k: 1e3 * v for k, v in r["parts"].items()}
             print(f"| {phase} | {cells}^2 ({r['solved']}) | {r['t0']:.3g}-{r['t1']:.3g} | {r['steps']} ({r['rejected']}) "
