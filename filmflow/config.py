@@ -268,7 +268,7 @@ class SolverConfig(_Section):
     max_iterations: int = _param(60, "", "fixed-point iterations before the step is rejected", low=1,
                                  low_open=False)
     anderson_depth: int = _param(20, "", "Anderson mixing depth (0 = plain fixed point)", low=0, low_open=False)
-    linear_tolerance: float = _param(1e-2, "", "relative tolerance of the film increment's GMRES (a defect correction: loose is enough)", low=0, high=1,
+    linear_tolerance: float = _param(1e-1, "", "relative tolerance of the film increment's GMRES (a defect correction: loose is enough)", low=0, high=1,
                                      high_open=True)
 
 

@@ -48,7 +48,7 @@ class CoupledFilm:
 
     def __init__(self, grid, young, poisson, sphere_radius, viscosity, force, topography=None,
                  operator="free", rigid=False, surface_velocity=True, tolerance=1e-6,
-                 max_iterations=60, anderson_depth=20, linear_tolerance=1e-2, disjoining=None):
+                 max_iterations=60, anderson_depth=20, linear_tolerance=1e-1, disjoining=None):
         self.equations = FilmEquations(grid, young, poisson, sphere_radius, viscosity, force, topography,
                                        operator=operator, rigid=rigid, surface_velocity=surface_velocity,
                                        disjoining=disjoining)

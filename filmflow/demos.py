@@ -19,7 +19,7 @@ DEWETTING_SETTINGS = {
     # E* h*^2 / W = 3.0 um, 2.2 cells of dx = 1.37 um; the pillar edge s_p = 5.6 um spans 4.1
     # cells. d_p = 15 um (the paper's densest array) puts 3 pillars across the contact radius.
     "contact_radius": 25e-6, "edge_width": 5.6e-6, "dx": 1.4e-6, "precursor": 70e-9, "end": 1.5,
-    "dt_max": 0.05, "linear_tolerance": 1e-2,
+    "dt_max": 0.05, "linear_tolerance": 1e-1,
 }
 DEWETTING_PERIOD = 15e-6
 

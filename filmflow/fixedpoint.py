@@ -134,7 +134,7 @@ class FixedPoint:
     local stiffness is exact at ``k0 = pi / (n dx)``, n the one for the scheme in use).
     """
 
-    def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-2,
+    def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-1,
                  traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
                  distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8,
                  traction_fraction=1.0, film_form_cells=2.0, distributive_cells=4.0, residual_factor=10.0,

@@ -44,15 +44,17 @@ SETTINGS = {
     # largest step (s; at 0.05 the full d_p = 25 um case sat at the cap from t = 0.48 s with a
     # local error of 2.5e-5 against the tolerance 1e-3; at 1.0 the error control set 0.1-0.2 s
     # steps until nucleation at 2.03 s and 0.01-0.7 s after it; the small cases never reach the
-    # cap), the film increment's GMRES tolerance (1e-6 before: the coarse quick d_p = 25 um case
-    # reached the edge at 0.8776 s against 0.8766 s, in 158 steps against 157, and 1.5x faster),
+    # cap), the film increment's GMRES tolerance (1e-1, the Config default: at 1e-2 paper-scale
+    # steps took the same fixed-point iterations, within one, for 1.4-1.7x the GMRES iterations;
+    # at 1e-6 before that the coarse quick d_p = 25 um case reached the edge at 0.8776 s against
+    # 0.8766 s at 1e-2, in 158 steps against 157, and 1.5x slower),
     # the fixed point's tolerance: 1e-5, a hundredth of the local time error time.tolerance = 1e-3
     # (the Config default 1e-6: on the coarse quick d_p = 25 um case t_edge 0.81570 -> 0.81572 s,
     # t_nuc 0.10221 -> 0.10223 s, the anisotropy 2.38642 -> 2.38637, with 22% fewer iterations)
     "small": {"contact_radius": 40e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "precursor": 50e-9, "end": 5.0,
-              "dt_max": 0.1, "linear_tolerance": 1e-2, "solver_tolerance": 1e-5},
+              "dt_max": 0.1, "linear_tolerance": 1e-1, "solver_tolerance": 1e-5},
     "full": {"contact_radius": 250e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "precursor": 50e-9, "end": 60.0,
-             "dt_max": 1.0, "linear_tolerance": 1e-2, "solver_tolerance": 1e-5},
+             "dt_max": 1.0, "linear_tolerance": 1e-1, "solver_tolerance": 1e-5},
 }
 
 
