@@ -46,8 +46,8 @@ SETTINGS = {
     # steps until nucleation at 2.03 s and 0.01-0.7 s after it; the small cases never reach the
     # cap), the film increment's GMRES tolerance (1e-1, the Config default: at 1e-2 paper-scale
     # steps took the same fixed-point iterations, within one, for 1.4-1.7x the GMRES iterations;
-    # at 1e-6 before that the coarse quick d_p = 25 um case reached the edge at 0.8776 s against
-    # 0.8766 s at 1e-2, in 158 steps against 157, and 1.5x slower),
+    # at 1e-6 before that the coarse quick d_p = 25 um case reached the edge at 0.8766 s against
+    # 0.8776 s at 1e-2, in 157 steps against 158, and 1.5x slower),
     # the fixed point's tolerance: 1e-5, a hundredth of the local time error time.tolerance = 1e-3
     # (the Config default 1e-6: on the coarse quick d_p = 25 um case t_edge 0.81570 -> 0.81572 s,
     # t_nuc 0.10221 -> 0.10223 s, the anisotropy 2.38642 -> 2.38637, with 22% fewer iterations)
