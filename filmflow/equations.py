@@ -101,6 +101,15 @@ class FilmEquations:
         Free half-space: the absolute displacement of an isolated body. Periodic: zero mean."""
         return self._from_op(self.operator.displacement(self._to_op(q)))
 
+    def traction(self, u, rtol=1e-13, x0=None):
+        """The traction ``K u`` (Pa) of the surface displacement ``u`` (m): free, by conjugate
+        gradients on the compliance to ``rtol`` (warm start ``x0``, Pa); periodic, with zero
+        mean."""
+        if self.operator_name == "free":
+            return self._from_op(self.operator.traction(self._to_op(u), rtol=rtol,
+                                                        x0=None if x0 is None else self._to_op(x0)))
+        return self.grid.fold(self.operator.traction(self.grid.unfold(u), mean=0.0))
+
     def elastic_response(self, h, rtol=1e-13, x0=None):
         """Traction q (Pa), displacement w (m) and apex height D (m) for film thickness h
         (thickness form): ``w = h - g0 - D``, ``q = K w``, ``integral q dA = F``.
@@ -111,8 +120,7 @@ class FilmEquations:
         g = self.grid
         u = h - self.g0
         if self.operator_name == "free":
-            qa = self._from_op(self.operator.traction(self._to_op(u), x0=None if x0 is None else self._to_op(x0),
-                                                      rtol=rtol))
+            qa = self.traction(u, rtol, x0)
             apex = (g.integral(qa) - self.force) / self.unit_load
             q = qa - apex * self.unit_traction
         else:
@@ -133,12 +141,10 @@ class FilmEquations:
         ``dq = K(dh - dD)``, ``integral dq dA = 0``. Free: conjugate gradients to ``rtol``."""
         g = self.grid
         if self.operator_name == "free":
-            dqa = self._from_op(self.operator.traction(self._to_op(dh), rtol=rtol,
-                                                       x0=None if x0 is None else self._to_op(x0)))
+            dqa = self.traction(dh, rtol, x0)
             dD = g.integral(dqa) / self.unit_load
             return dqa - dD * self.unit_traction, float(dD)
-        full = g.unfold(dh)
-        return g.fold(self.operator.traction(full, mean=0.0)), float(full.mean())
+        return self.traction(dh), float(g.unfold(dh).mean())
 
     def support_unit_traction(self, support, rtol):
         """The unit traction u (Pa/m) of the cells ``support``: zero off the support, it moves

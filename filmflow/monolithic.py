@@ -98,23 +98,16 @@ class MonolithicFilm:
         return self.model.initial_state()
 
     # ---------------------------------------------------------------- discrete equations
-    def _traction(self, u, rtol, x0=None):
-        """K u on the grid: free (CG on G to rtol, warm start x0) or periodic (zero mean)."""
-        e = self.equations
-        if e.operator_name == "free":
-            return e._from_op(e.operator.traction(e._to_op(u), rtol=rtol, x0=None if x0 is None else e._to_op(x0)))
-        return e.grid.fold(e.operator.traction(e.grid.unfold(u), mean=0.0))
-
     def _fields(self, h, apex):
         """q, p_f, w, Pi'(h) for the unknowns (h, D)."""
         m, e = self.model, self.equations
         u = h - m.g0
         if m.operator_name == "free":
-            qa = self._traction(u, self.traction_rtol, self._q_guess)
+            qa = self.equations.traction(u, self.traction_rtol, self._q_guess)
             self._q_guess = qa
             q = qa - apex * self._k1
         else:
-            q = self._traction(u, None) + e.mean_traction
+            q = self.equations.traction(u, None) + e.mean_traction
         pi, dpi = e.disjoining_pressure(h)
         return q, q - pi, h - m.g0 - apex, dpi
 
@@ -147,10 +140,10 @@ class MonolithicFilm:
         m, g, e = self.model, self.model.grid, self.equations
         h, p, dt = it["hc"], it["p"], ctx["dt"]
         if m.operator_name == "free":
-            dq = self._traction(dh, self.jvp_rtol) - dD * self._k1
+            dq = self.equations.traction(dh, self.jvp_rtol) - dD * self._k1
             dL = g.integral(dq) / m.force
         else:
-            dq = self._traction(dh, None)
+            dq = self.equations.traction(dh, None)
             dL = (dD - float(g.unfold(dh).mean())) / self._length
         dp = dq - it["dpi"] * dh
         self._hv.setValue(g.to_fipy(h))
