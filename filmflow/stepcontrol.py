@@ -34,11 +34,12 @@ the step after an accepted one is the smaller of it and Gustafsson's predictive 
     safety (dt_n / dt_{n-1}) (tolerance / E_n)^(1/(k+1)) (E_{n-1} / E_n)^(1/(k+1))
 
 (Gustafsson 1994, as in Hairer and Wanner's RADAU5; ``E_{n-1}`` the last accepted step's
-error, at least a hundredth of the tolerance), and a step after a rejected one does not grow.
-The first step (no history) is accepted and grows by ``first_growth``. A step the solver could not do is retried ``shrink`` times shorter, and
-the steps after it stay below the failed size (a ceiling that rises by ``ceiling_growth`` per
-accepted step): without it the accuracy control asked for the failed size again at once and
-every second attempt failed (113 of 253 attempts in a soft squeeze).
+error, at least a hundredth of the tolerance), and the step after a retried one is no longer
+than it. The first step (no history) is accepted and grows by ``first_growth``. A step the
+solver could not do is retried ``shrink`` times shorter, and the steps after it stay below the
+failed size (a ceiling that rises by ``ceiling_growth`` per accepted step): without it the
+accuracy control asked for the failed size again at once and every second attempt failed (113
+of 253 attempts in a soft squeeze).
 
 The same extrapolation (of every field: the fixed point iterates on q and D) is the predictor
 each step starts from: it cuts the fixed-point iterations and keeps the step a pure function
