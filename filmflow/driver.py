@@ -218,7 +218,8 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                 # step onto the end time rather than leave a sliver of a step after it
                 if remaining <= dt_try * 1.001 and remaining <= T.dt_max:
                     dt_try = remaining
-                where = f"at t = {state.time:.6g} s (step {summary.steps + 1}, dt = {dt_try:.3g} s)"
+                at = f"at t = {state.time:.6g} s"
+                where = f"{at} (step {summary.steps + 1}, dt = {dt_try:.3g} s)"
                 guess = control.predict(state, dt_try)
                 base, dt_solve = control.problem(state, dt_try)
                 try:
@@ -251,7 +252,7 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                         summary.rejected += 1
                         summary.rejections.append({"time": float(state.time), "dt": float(dt_try),
                                                    "iterations": attempt_iterations, "reason": reason})
-                        bar.note(f"step {summary.steps + 1} rejected {where[:where.index(' (')]} (dt = {dt_try:.3g} s, "
+                        bar.note(f"step {summary.steps + 1} rejected {at} (dt = {dt_try:.3g} s, "
                                  f"{attempt_iterations} iterations): {reason}")
                         retries += 1
                         dt = control.failed(dt_try) if not ok else dt_next

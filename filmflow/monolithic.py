@@ -103,11 +103,11 @@ class MonolithicFilm:
         m, e = self.model, self.equations
         u = h - m.g0
         if m.operator_name == "free":
-            qa = self.equations.traction(u, self.traction_rtol, self._q_guess)
+            qa = e.traction(u, self.traction_rtol, self._q_guess)
             self._q_guess = qa
             q = qa - apex * self._k1
         else:
-            q = self.equations.traction(u, None) + e.mean_traction
+            q = e.traction(u, None) + e.mean_traction
         pi, dpi = e.disjoining_pressure(h)
         return q, q - pi, h - m.g0 - apex, dpi
 
@@ -140,10 +140,10 @@ class MonolithicFilm:
         m, g, e = self.model, self.model.grid, self.equations
         h, p, dt = it["hc"], it["p"], ctx["dt"]
         if m.operator_name == "free":
-            dq = self.equations.traction(dh, self.jvp_rtol) - dD * self._k1
+            dq = e.traction(dh, self.jvp_rtol) - dD * self._k1
             dL = g.integral(dq) / m.force
         else:
-            dq = self.equations.traction(dh, None)
+            dq = e.traction(dh, None)
             dL = (dD - float(g.unfold(dh).mean())) / self._length
         dp = dq - it["dpi"] * dh
         self._hv.setValue(g.to_fipy(h))
