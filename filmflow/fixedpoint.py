@@ -268,10 +268,13 @@ class FixedPoint:
     def step(self, state, dt, guess=None):
         """One backward-Euler step of ``dt`` (s) from ``state``; ``guess`` a FilmState whose
         (q, apex) start the iteration (a predictor), else the old state's. The distributive
-        increment first; if it fails, the film form (slower, but it converged on a step at
-        nu = 0.3 where the traction of the surface-velocity term made the first stall)."""
+        increment first; if its linear solve fails, or it diverges, the film form (slower).
+        A stalled distributive iteration is returned as it is: the step is retried shorter.
+        The film form after a stall rescued none of 13 stalled steps of the paper-scale
+        d_p = 25 um case (it stalled or diverged too, ~10% of the run's iterations) and none
+        in the test suite."""
         result = self._iterate(state, dt, guess, self.distributive)
-        if result.converged or not self.distributive:
+        if result.converged or not self.distributive or result.stalled:
             return result
         first = result
         result = self._iterate(state, dt, guess, False)
@@ -303,9 +306,9 @@ class FixedPoint:
             return StepResult(e.state(t_step, h, q, w, apex), dt, False, 0, np.inf,
                               message="no positive film to start the iteration from (guess and base state)")
 
-        def failed(message, it, residual):
+        def failed(message, it, residual, stalled=False):
             last = e.state(t_step, h, q, w, apex)
-            return StepResult(last, dt, False, it, residual, history=history, message=message)
+            return StepResult(last, dt, False, it, residual, history=history, message=message, stalled=stalled)
 
         previous = None
         for it in range(1, self.max_iterations + 1):
@@ -359,7 +362,7 @@ class FixedPoint:
                               f"more than {self.diverge_factor:g} x its best {min(history):.2e}", it, history[-1])
             doomed = self._doomed(history)
             if doomed:
-                return failed(doomed, it, history[-1])
+                return failed(doomed, it, history[-1], stalled=True)
             if not distributive:
                 try:
                     dq, dD = e.traction_increment(dh, self.traction_tolerance)
@@ -386,7 +389,7 @@ class FixedPoint:
             q, apex, h, w = q_next, apex_next, h_next, w_next
         return failed(f"fixed point did not converge in {self.max_iterations} iterations "
                       f"(residual {history[-1]:.2e} > tolerance {self.tolerance:.1e})",
-                      self.max_iterations, history[-1])
+                      self.max_iterations, history[-1], stalled=True)
 
     def _doomed(self, history, window=6, margin=1.5):
         """Why the step cannot converge in its remaining iterations, or "" (rate over ``window``)."""

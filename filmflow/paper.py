@@ -48,13 +48,15 @@ SETTINGS = {
     # steps took the same fixed-point iterations, within one, for 1.4-1.7x the GMRES iterations;
     # at 1e-6 before that the coarse quick d_p = 25 um case reached the edge at 0.8766 s against
     # 0.8776 s at 1e-2, in 157 steps against 158, and 1.5x slower),
-    # the fixed point's tolerance: 1e-5, a hundredth of the local time error time.tolerance = 1e-3
-    # (the Config default 1e-6: on the coarse quick d_p = 25 um case t_edge 0.81570 -> 0.81572 s,
-    # t_nuc 0.10221 -> 0.10223 s, the anisotropy 2.38642 -> 2.38637, with 22% fewer iterations)
+    # the fixed point's tolerance: 1e-4, a tenth of the local time error time.tolerance = 1e-3 (the
+    # ratio of CVODE's nonlinear test). Against 1e-5 at the small setting: d_p = 25 um t_edge
+    # 0.77790 -> 0.77814 s, t_nuc 0.0810 -> 0.0801 s (the same step of ~3 ms), the end volume
+    # within 3e-4, 27% fewer iterations; flat t_edge 1.6494 -> 1.6552 s (+0.35%, where a 3x
+    # tighter time.tolerance moves it 0.7-0.9%), 28% fewer iterations
     "small": {"contact_radius": 40e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "precursor": 50e-9, "end": 5.0,
-              "dt_max": 0.1, "linear_tolerance": 1e-1, "solver_tolerance": 1e-5},
+              "dt_max": 0.1, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4},
     "full": {"contact_radius": 250e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "precursor": 50e-9, "end": 60.0,
-             "dt_max": 1.0, "linear_tolerance": 1e-1, "solver_tolerance": 1e-5},
+             "dt_max": 1.0, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4},
 }
 
 

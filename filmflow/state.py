@@ -42,7 +42,9 @@ class StepResult:
     ``state`` is the new state when ``converged`` (else the last iterate, for diagnosis);
     ``iterations`` fixed-point iterations; ``residual`` the relative residual reached;
     ``outflow`` the liquid volume (m^3) that left through the open boundary during the step;
-    ``history`` the residual after each iteration; ``message`` why it failed, if it did.
+    ``history`` the residual after each iteration; ``message`` why it failed, if it did;
+    ``stalled`` whether it failed because the iteration stopped contracting (not a failed
+    linear solve, a divergence or a closed film).
     """
 
     state: FilmState
@@ -53,3 +55,4 @@ class StepResult:
     outflow: float = 0.0
     history: list = field(default_factory=list)
     message: str = ""
+    stalled: bool = False

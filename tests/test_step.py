@@ -29,6 +29,28 @@ def test_a_linear_solve_that_misses_its_tolerance_rejects_the_step():
     assert not result.converged and "GMRES" in result.message and "did not reach" in result.message
 
 
+def test_a_failed_traction_form_solve_falls_back_to_the_film_form():
+    # the distributive increment's traction-form GMRES made to fail: the film form, which
+    # does not use it, does the step
+    model = soft()
+    state = model.hertz_state(0.3e-6)
+    scheme = model.scheme
+    scheme.linear_q.rtol, scheme.linear_q.maxiter = 1e-12, 2
+    result = scheme.step(state, 1e-3)
+    assert result.converged and scheme.last_stats.get("fallback") and not scheme.last_stats["distributive"]
+
+
+def test_a_stalled_step_is_returned_without_the_film_form_fallback():
+    # an iteration that runs out of iterations is a stall: the step is rejected after the
+    # distributive attempt alone (the fallback would double the iterations spent)
+    model = soft()
+    state = model.hertz_state(0.3e-6)
+    scheme = FixedPoint(model.equations, tolerance=1e-12, max_iterations=3)
+    result = scheme.step(state, 1e-3)
+    assert not result.converged and result.stalled and result.iterations == 3
+    assert "fallback" not in scheme.last_stats and scheme.last_stats["distributive"]
+
+
 def test_accepted_step_meets_the_tolerance_in_the_max_norm():
     # recompute the residual of the accepted state from its fields, independently of the scheme
     model = soft(tolerance=1e-6)
