@@ -72,8 +72,11 @@ class AssembledSolver:
         self.equation.cacheMatrix()
         self.equation.cacheRHSvector()
         self.equation.justResidualVector(var=self.var, solver=self._holder)
-        # copy: FiPy reassembles its cached matrix in place
+        # copy: FiPy reassembles its cached matrix in place. Canonical (sorted) indices: FiPy's film
+        # form comes unsorted, and pyamg's aggregation setup then spent 12 s of 15 in scipy's
+        # bsr sum_duplicates at the paper's scale (640^2 cells; 2.7 s sorted, the sort 0.1 s)
         self.matrix = self.equation.matrix.matrix.tocsr(copy=True)
+        self.matrix.sum_duplicates()
         self.rhs = np.array(self.equation.RHSvector, dtype=float)
         self.hierarchy = _seeded(pyamg.smoothed_aggregation_solver, self.matrix, **self.amg_options)
         self._precondition = self.hierarchy.aspreconditioner(cycle="V")
