@@ -3,6 +3,7 @@
     python benchmarks/bench_dewetting.py convergence [--cells 64,128]
     python benchmarks/bench_dewetting.py full-step [--steps 1]
     python benchmarks/bench_dewetting.py cases DIR
+    python benchmarks/bench_dewetting.py solver-tolerance [--tolerances 1e-5,1e-4] [--cases 25,flat]
 
 ``convergence`` runs :func:`filmflow.paper.small_flat_case` at each resolution and prints
 sqrt(A_spot) and r_cl_axis at common times (interpolated) with the wall time, steps and
@@ -10,7 +11,11 @@ fixed-point iterations. ``full-step`` times the first steps of the full-settings
 case (the paper's a = 250 um; 410k cells on the quarter) to estimate what a full run costs.
 The wall time of ``filmflow paper --figure 7 --setting small`` is measured with the command itself
 (it prints it); ``cases DIR`` prints the table of docs/benchmarks.md section 4 from the runs that
-command left in DIR. Resolution warnings are shown (small_flat_case at fewer than 160
+command left in DIR. ``solver-tolerance`` runs paper cases at the small setting with each
+fixed-point tolerance (``solver.tolerance``) and prints t_nuc, t_edge, the cost, and how far
+sqrt(A_spot) lies from the first tolerance's run (interpolated to that run's times): the
+largest difference over the largest sqrt(A_spot), and the median relative difference once the
+spot has a tenth of its largest size. Resolution warnings are shown (small_flat_case at fewer than 160
 cells under-resolves the contact-line zone).
 """
 
@@ -89,6 +94,35 @@ def cases(directory, after=0.4):
               f"| {axis:.1f}, {diagonal:.1f} |")
 
 
+def solver_tolerance(tolerances, periods):
+    from filmflow.paper import SETTINGS
+
+    print("| case | solver.tolerance | steps (rejected) | iterations | wall (s) | t_nuc (s) | t_edge (s) "
+          "| largest difference of sqrt(A_spot) / its largest value | median relative difference |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for period in periods:
+        first = None
+        for tol in tolerances:
+            summary = run(build_model(case_config(period, dict(SETTINGS["small"], solver_tolerance=tol))))
+            d = summary.dewetting
+            t = np.array([r["time"] for r in summary.rows])
+            spot = np.sqrt(np.array([r["A_spot"] for r in summary.rows]))
+            if first is None:
+                first, diff = (t, spot), "- | -"
+            else:
+                # at the first run's times before either run's end; where the spot has grown
+                # to a tenth of its largest size for the median (a dry spot of a few cells
+                # changes by whole cells)
+                ref_t, ref = first
+                inside = ref_t <= min(ref_t[-1], t[-1])
+                delta = np.abs(np.interp(ref_t[inside], t, spot) - ref[inside])
+                grown = ref[inside] > 0.1 * ref.max()
+                diff = f"{delta.max() / ref.max():.3f} | {np.median(delta[grown] / ref[inside][grown]):.4f}"
+            name = "flat" if math.isinf(period) else f"d_p = {period * 1e6:.0f} um"
+            print(f"| {name} | {tol:g} | {summary.steps} ({summary.rejected}) | {summary.iterations} "
+                  f"| {summary.wall_time:.0f} | {d['t_nuc']:.4f} | {d['t_edge']:.4f} | {diff} |", flush=True)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="what", required=True)
@@ -98,8 +132,14 @@ def main():
     p.add_argument("--steps", type=int, default=1)
     p = sub.add_parser("cases")
     p.add_argument("directory")
+    p = sub.add_parser("solver-tolerance")
+    p.add_argument("--tolerances", default="1e-5,1e-4")
+    p.add_argument("--cases", default="25,flat", help="pillar periods in um, or flat")
     args = parser.parse_args()
-    if args.what == "convergence":
+    if args.what == "solver-tolerance":
+        solver_tolerance([float(x) for x in args.tolerances.split(",")],
+                         [math.inf if c == "flat" else float(c) * 1e-6 for c in args.cases.split(",")])
+    elif args.what == "convergence":
         convergence([int(c) for c in args.cells.split(",")])
     elif args.what == "cases":
         cases(args.directory)
