@@ -73,7 +73,7 @@ class AssembledSolver:
         self.equation.cacheRHSvector()
         self.equation.justResidualVector(var=self.var, solver=self._holder)
         # copy: FiPy reassembles its cached matrix in place. Canonical (sorted) indices: FiPy's film
-        # form comes unsorted, and pyamg's aggregation setup then spent 12 s of 15 in scipy's
+        # form comes unsorted, and pyamg's aggregation setup then spent 12.5 s of 16 in scipy's
         # bsr sum_duplicates at the paper's scale (640^2 cells; 2.7 s sorted, the sort 0.1 s)
         self.matrix = self.equation.matrix.matrix.tocsr(copy=True)
         self.matrix.sum_duplicates()
