@@ -15,8 +15,8 @@ command left in DIR. ``solver-tolerance`` runs paper cases at the small setting 
 fixed-point tolerance (``solver.tolerance``) and prints t_nuc, t_edge, the cost, and how far
 sqrt(A_spot) lies from the first tolerance's run (interpolated to that run's times): the
 largest difference over the largest sqrt(A_spot), and the median relative difference once the
-spot has a tenth of its largest size. Resolution warnings are shown (small_flat_case at fewer than 160
-cells under-resolves the contact-line zone).
+spot has a tenth of its largest size. Resolution warnings are shown (small_flat_case at fewer
+than 160 cells under-resolves the contact-line zone).
 """
 
 import argparse
@@ -66,6 +66,10 @@ def full_step(steps):
         state = result.state if result.converged else state
 
 
+def _label(period):
+    return "flat" if math.isinf(period) else f"d_p = {period * 1e6:.0f} um"
+
+
 def cases(directory, after=0.4):
     """The docs table of the paper's cases in ``directory`` (one folder per case)."""
     from filmflow import open_run
@@ -84,7 +88,7 @@ def cases(directory, after=0.4):
         t = ds["time"].values
         at = (s["t_nuc"] or math.nan) + after
         axis, diagonal = (1e6 * np.interp(at, t, ds[v].values) for v in ("r_cl_axis", "r_cl_diagonal"))
-        name = "flat" if math.isinf(period) else f"d_p = {period * 1e6:.0f} um"
+        name = _label(period)
 
         def num(x, fmt=".3g"):
             return "-" if x is None else format(x, fmt)
@@ -118,8 +122,7 @@ def solver_tolerance(tolerances, periods):
                 delta = np.abs(np.interp(ref_t[inside], t, spot) - ref[inside])
                 grown = ref[inside] > 0.1 * ref.max()
                 diff = f"{delta.max() / ref.max():.3f} | {np.median(delta[grown] / ref[inside][grown]):.4f}"
-            name = "flat" if math.isinf(period) else f"d_p = {period * 1e6:.0f} um"
-            print(f"| {name} | {tol:g} | {summary.steps} ({summary.rejected}) | {summary.iterations} "
+            print(f"| {_label(period)} | {tol:g} | {summary.steps} ({summary.rejected}) | {summary.iterations} "
                   f"| {summary.wall_time:.0f} | {d['t_nuc']:.4f} | {d['t_edge']:.4f} | {diff} |", flush=True)
 
 
