@@ -237,11 +237,16 @@ class FilmEquations:
         return r, div_p - adv
 
     # ---------------------------------------------------------------- local linearisation
-    def stiffness(self, cells_per_wave):
-        """(a, b) of the local stiffness ``s(k) = a + b k^2 = (E*/4)(k0 + k^2/k0) >= E*|k|/2``
-        (equal at ``k0 = pi / (cells_per_wave dx)``): Pa/m and Pa m."""
-        k0 = np.pi / (cells_per_wave * self.grid.dx)
+    def stiffness(self, k0):
+        """(a, b) of the local stiffness ``s(k) = a + b k^2 = (E*/4)(k0 + k^2/k0) >= E*|k|/2``,
+        equal at the wavenumber ``k0`` (1/m): Pa/m and Pa m."""
         return self.contact_modulus * k0 / 4, self.contact_modulus / (4 * k0)
+
+    def crossover_wavenumber(self, h, dt):
+        """The wavenumber ``k_c = (2 / (dt M(h) E*))^(1/3)`` (1/m) at which a film of thickness h
+        relaxes elastically within the step, ``dt M E* k_c^3 / 2 = 1``: shorter waves are set
+        by the elastic term, longer ones by the film's own rate ``dh/dt``."""
+        return (2.0 / (dt * mobility(h, self.viscosity) * self.contact_modulus)) ** (1.0 / 3.0)
 
     def local_stiffness(self, dpi, a):
         """The coefficient ``c = max(a - Pi'(h), C_FLOOR a)`` (Pa/m) of the increment operator

@@ -48,7 +48,6 @@ import numpy as np
 import fipy
 
 from .amg import AssembledSolver, LinearSolveError
-from .equations import mobility
 from .state import StepResult
 
 
@@ -130,15 +129,17 @@ class FixedPoint:
     ``thin_cells`` and ``thin_fraction`` (its thin/thick transition is judged at the wavelength
     ``max(thin_cells dx, thin_fraction L)``, L the domain's half-width), ``traction_fraction``
     (the traction form's compliance ``1/a_q = 4 / (E* k_q)`` is taken at ``k_q = pi /
-    (traction_fraction L)``), ``film_form_cells`` and ``distributive_cells`` (the film form's
-    local stiffness is exact at ``k0 = pi / (n dx)``, n the one for the scheme in use).
+    (traction_fraction L)``), ``film_form_cells`` (the film form alone: its local stiffness is
+    exact at ``k0 = pi / (n dx)``), ``distributive_cells`` and ``distributive_cells_max`` (in
+    the distributive increment k0 follows the thin film's crossover, within ``pi / (n dx)`` for
+    n between them; FixedPoint.film_wavenumber).
     """
 
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-1,
                  traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
                  distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8,
-                 traction_fraction=1.0, film_form_cells=2.0, distributive_cells=4.0, residual_factor=10.0,
-                 patch_fraction=1 / 64):
+                 traction_fraction=1.0, film_form_cells=2.0, distributive_cells=4.0, distributive_cells_max=6.0,
+                 residual_factor=10.0, patch_fraction=1 / 64):
         self.equations = equations
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
@@ -156,6 +157,7 @@ class FixedPoint:
         self.thin_fraction = float(thin_fraction)
         self.traction_fraction = float(traction_fraction)
         self.film_form_cells, self.distributive_cells = float(film_form_cells), float(distributive_cells)
+        self.distributive_cells_max = float(distributive_cells_max)
         mesh = equations.grid.mesh
         self._volumes = np.asarray(mesh.cellVolumes)
         # film form: P dh = -R (the right-hand side -V R is set directly in the solve)
@@ -194,29 +196,24 @@ class FixedPoint:
         g, e = self.equations.grid, self.equations
         e.set_thickness(h)
         e.set_pressure(p)
-        # the film form's local stiffness s(k) = (E*/4)(k0 + k^2/k0) is exact at k0 = pi/(n dx).
-        # Alone, the film form is best at n = 2 (21 iterations per step at 64 and 128 cells, 32
-        # at 256; n = 4: 27, 45, > 120); in the distributive increment, which keeps its dh on the
-        # thin cells only, at n = 4: dewetting phase 10.3 / 11.5 / 12.6 iterations per step at
-        # 128^2 / 256^2 / 512^2 against 10.6 / 12.6 / 16.8 at n = 2 (256^2: 13.9 at n = 8, 14.9
-        # at n = 1), the squeeze at 512^2 7.9 against 8.9
-        a, self._b = e.stiffness(self.distributive_cells if distributive else self.film_form_cells)
+        if distributive:
+            # thin where the film's own rate dominates the elastic term, dt M E* k^3 / 2 < 1
+            # (k below the crossover k_c), at the transition wavenumber k = pi / max(thin_cells
+            # dx, thin_fraction L). Judged at the grid scale the thin set shrank under
+            # refinement, and at 256 and 512 cells steps of 0.1 s stalled that converged in 14
+            # and 22 iterations with the transition at a fixed length. At L/16 a dewetting
+            # contact's whole thin film (60-300 nm) counted as thick and most steps diverged or
+            # stalled and fell back to the film form (42 and 33 iterations per step at 128^2 and
+            # 256^2); at L/8: 12 and 19, no fallback (squeeze: 7, 9, 16 at 128^2, 256^2, 512^2
+            # against 10, 10, 13 at L/16)
+            k = np.pi / max(self.thin_cells * g.dx, self.thin_fraction * g.half_width)
+            self._thin = e.crossover_wavenumber(h, dt) > k
+            self._unit = None
+        a, self._b = e.stiffness(self.film_wavenumber(h, dt, distributive))
         self._c.setValue(g.to_fipy(e.local_stiffness(dpi, a)))
         self._inv_dt.setValue(1.0 / dt)
         self.linear.assemble()
         if distributive:
-            # thin where the film's own rate dominates the elastic term, dt M E* k^3 / 2 < 1,
-            # at the transition wavenumber k = pi / max(thin_cells dx, thin_fraction L). Judged at
-            # the grid scale the thin set shrank under refinement, and at 256 and 512 cells steps
-            # of 0.1 s stalled that converged in 14 and 22 iterations with the transition at a
-            # fixed length. At
-            # L/16 a dewetting contact's whole thin film (60-300 nm) counted as thick and most
-            # steps diverged or stalled and fell back to the film form (42 and 33 iterations per
-            # step at 128^2 and 256^2); at L/8: 12 and 19, no fallback (squeeze: 7, 9, 16 at
-            # 128^2, 256^2, 512^2 against 10, 10, 13 at L/16)
-            k = np.pi / max(self.thin_cells * g.dx, self.thin_fraction * g.half_width)
-            self._thin = dt * mobility(h, e.viscosity) * e.contact_modulus * k**3 / 2 < 1.0
-            self._unit = None
             # the traction form's local compliance 1/a_q = 4 / (E* k_q) at the domain's longest
             # wave k_q = pi / (traction_fraction L): never below the half-space's 2 / (E* k), so
             # that no elastic mode is over-corrected. At a_q = a (k0 = pi/(2 dx)) the long waves
@@ -227,6 +224,34 @@ class FixedPoint:
             inv_adt = 4 * self.traction_fraction * g.half_width / (np.pi * e.contact_modulus * dt)
             self._inv_adt.setValue(g.to_fipy(np.where(self._thin, PENALTY * inv_adt, inv_adt)))
             self.linear_q.assemble()
+
+    def film_wavenumber(self, h, dt, distributive):
+        """The wavenumber k0 (1/m) at which the film form's local stiffness
+        ``s(k) = (E*/4)(k0 + k^2/k0)`` is exact (it exceeds ``E*|k|/2`` by ``(k0/k + k/k0)/2``).
+
+        Film form alone: ``pi / (film_form_cells dx)``. Distributive increment: the crossover
+        ``k_c`` of the thinnest thin cell, the longest wave the elastic term still sets there,
+        kept within ``[pi / (distributive_cells_max dx), pi / (distributive_cells dx)]``."""
+        dx = self.equations.grid.dx
+        if not distributive:
+            # alone, the film form is best at n = 2 (21 iterations per step at 64 and 128 cells,
+            # 32 at 256; n = 4: 27, 45, > 120)
+            return np.pi / (self.film_form_cells * dx)
+        finest = np.pi / (self.distributive_cells * dx)
+        if not self._thin.any():
+            return finest
+        # On the thin cells the elastic term sets the rate of the waves from k_c to the grid's
+        # pi/dx. Exact at the grid's pi/(4 dx) (the best fixed n: dewetting 10.3 / 11.5 / 12.6
+        # iterations per step at 128^2 / 256^2 / 512^2 against 10.6 / 12.6 / 16.8 at n = 2, before
+        # the patch guard), s over-stiffened the waves near k_c by k0 / (2 k_c), a factor that
+        # doubles with every refinement: the dewetting phase took 8.0 / 7.6 / 8.5 / 10.9
+        # iterations per step at 128^2 ... 1024^2 full cells (k_c ~ pi/(16 dx) at 1024^2). At
+        # k_c the fourth-order term b = E*/(4 k0) outgrows the AMG: film-form GMRES per solve at
+        # 1024^2 4.8 (n = 4), 8.8 (n = 6), 20 (n = 8), 94 (k_c, rejected steps); pyamg's linear
+        # candidates (B = 1, x, y, which the fourth-order term does not see) took it to 3.9 at
+        # n = 8 but made the setup 3.7x dearer, and the step slower
+        kc = self.equations.crossover_wavenumber(float(h[self._thin].min()), dt)
+        return float(np.clip(kc, np.pi / (self.distributive_cells_max * dx), finest))
 
     def increment(self, r):
         """The film-form increment dh, ``P dh = -r``, at the last assembled operator."""
