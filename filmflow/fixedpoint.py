@@ -8,7 +8,8 @@ residual R of paper eq 2 is exact at every iterate. Each iteration:
 1. R at (q, D);
 2. the increment. FiPy assembles, once per step (again when the film has moved by more than
    ``reassemble`` in log h), the film form ``P dh = -R`` (FilmEquations.increment_equation:
-   the elastic stiffness replaced by the local ``s(k) = a + b k^2 >= E*|k|/2``) and, with the
+   the elastic stiffness replaced by the local ``s(k) = a + b k^2 >= E*|k|/2``, exact at the
+   thin film's crossover wavenumber, FixedPoint.film_wavenumber) and, with the
    free half-space, the traction form ``dq/(a_q dt) - div(M grad dq) = -R`` (``1/a_q`` the
    compliance of the domain's longest wave, dq = 0 on the thin cells); pyamg-preconditioned
    GMRES solves both to ``linear_tolerance`` (an increment only has to point the right way).

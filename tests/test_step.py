@@ -51,6 +51,26 @@ def test_a_stalled_step_is_returned_without_the_film_form_fallback():
     assert "fallback" not in scheme.last_stats and scheme.last_stats["distributive"]
 
 
+def test_the_crossover_wavenumber_is_where_a_mode_relaxes_by_half_in_one_step():
+    # a uniform film h over the half-space, linearised backward Euler: a thickness mode of
+    # wavenumber k keeps 1 / (1 + dt M k^2 K(k)) of itself in one step, K(k) the elastic
+    # stiffness of the mode, here from the periodic operator's traction of cos(k x)
+    import elastic
+
+    e = soft().equations
+    h, dt, waves = 80e-9, 3e-3, 5
+    kc = e.crossover_wavenumber(h, dt)
+    n, length = 64, 2 * np.pi * waves / kc
+    op = elastic.PeriodicHalfSpace((n, n), (length, length), E, NU)
+    x = (np.arange(n) + 0.5) * length / n
+    mode = np.cos(kc * x)[:, None] * np.ones(n)
+    stiffness = float(np.sum(op.traction(mode) * mode) / np.sum(mode * mode))
+    mobility = h**3 / (12 * ETA)
+    assert 1 / (1 + dt * mobility * kc**2 * stiffness) == pytest.approx(0.5, rel=1e-9)
+    # a thicker film crosses over at longer waves, as M^(-1/3)
+    assert e.crossover_wavenumber(2 * h, dt) == pytest.approx(kc / 2, rel=1e-12)
+
+
 def test_accepted_step_meets_the_tolerance_in_the_max_norm():
     # recompute the residual of the accepted state from its fields, independently of the scheme
     model = soft(tolerance=1e-6)
