@@ -7,6 +7,7 @@ the substrate, and the undeformed start is a consistent state."""
 import numpy as np
 import pytest
 
+import elastic
 from elastic import reference as ref
 from filmflow.coupling import CoupledFilm, ResolutionWarning
 from filmflow.fixedpoint import FixedPoint
@@ -55,8 +56,6 @@ def test_the_crossover_wavenumber_is_where_a_mode_relaxes_by_half_in_one_step():
     # a uniform film h over the half-space, linearised backward Euler: a thickness mode of
     # wavenumber k keeps 1 / (1 + dt M k^2 K(k)) of itself in one step, K(k) the elastic
     # stiffness of the mode, here from the periodic operator's traction of cos(k x)
-    import elastic
-
     e = soft().equations
     h, dt, waves = 80e-9, 3e-3, 5
     kc = e.crossover_wavenumber(h, dt)
