@@ -31,17 +31,17 @@ LONG_NAMES = dict(
     time="time", dt="accepted step size", apex_position="apex height D of the undeformed sphere",
     load="integral of the traction q over the plane", h_center="film thickness at the origin",
     h_min="smallest film thickness", p_center="film pressure at the origin",
-    contact_radius="contact-spot radius (film pressure at 1% of its peak, along y = 0)",
+    contact_radius="contact-spot radius (outermost point on y = 0 where the traction q rises through 1% of its peak)",
     A_dry="dry base-plane area (h below the spinodal thickness)", A_spot="area of the dry spot grown from the origin",
-    r_cl_axis="contact-line distance from the origin along y = 0",
-    r_cl_diagonal="contact-line distance from the origin along y = x",
+    r_cl_axis="contact-line distance from the origin along y = 0 (outermost point of the dry spot)",
+    r_cl_diagonal="contact-line distance from the origin along y = x (outermost point of the dry spot)",
     fixed_point_iterations="fixed-point iterations of the accepted step",
     fixed_point_residual="relative fixed-point residual of the accepted step",
     volume="liquid volume in the domain (full plane)",
     outflow_total="liquid volume that has left through the open boundary")
 """Meaning of each column (the ``long_name`` of the run.nc variables)."""
 
-# Fraction of the peak film pressure that marks the edge of the contact spot.
+# Fraction of the peak traction q on the elastomer that marks the edge of the contact spot.
 CONTACT_EDGE_FRACTION = 0.01
 # Fraction of the pillar height above which a cell counts as a pillar top.
 PILLAR_TOP_FRACTION = 0.01
@@ -101,51 +101,67 @@ def _crossing(r, a, level, k):
     return float(r[k - 1] + (r[k] - r[k - 1]) * (level - a[k - 1]) / (a[k] - a[k - 1]))
 
 
-def first_wet_point(r, h, topography, threshold, top_cut):
-    """Distance (m) along a sampled ray ``r`` to the contact line: the first base-plane point
-    where ``h`` rises through ``threshold``, interpolated linearly; 0 when the first sample is
-    not dry, ``r[-1]`` when the whole ray is dry.
+def spot_extent(r, in_spot, h, topography, threshold, top_cut):
+    """Distance (m) from the origin to the contact line along a sampled ray: the dry spot's
+    OUTERMOST point on the ray (the paper's Fig. 7a), 0 when the first sample is not in the spot.
 
-    A pillar top on the way (``topography > top_cut``) is passed when the base plane just
-    beyond it is dry too (the line has gone round the pillar and detached); otherwise the line
-    is pinned at the pillar and the distance is the near edge of the top (where the ground
-    rises through ``top_cut``), as the paper's Fig. 7a follows it along the diagonal.
+    ``r`` (m) the samples' distances from the origin (increasing), ``in_spot`` whether each
+    sample belongs to the dry spot connected to the origin (:func:`spot_mask`, face
+    connectivity in 2D, so a spot that has gone round a pillar and the wet ring the elastomer
+    leaves round it counts beyond them), ``h`` (m) the film thickness, ``topography`` (m) the
+    substrate height and ``threshold``, ``top_cut`` (m) as in :func:`dry_mask`. With ``K`` the
+    last spot sample, the distance is
+
+    - ``r[-1]`` when ``K`` is the ray's last sample;
+    - where the topography rises through ``top_cut`` between ``K`` and ``K + 1`` when sample
+      ``K + 1`` is on a pillar top: the line is held at the top's near edge;
+    - else where ``h`` rises through ``threshold`` between ``K`` and ``K + 1``, linearly
+      interpolated: the edge of the wet film, which is the inner edge of the wet ring round a
+      pillar when that ring holds the line;
+    - ``(r[K] + r[K + 1]) / 2`` in the one case left, a dry base-plane sample ``K + 1`` not
+      connected to the spot through faces.
+
+    A wet patch, a ring or a pillar between the origin and ``K`` does not stop the line, so
+    it stays held at a pillar's ring or top until the spot has reached the ray beyond it.
     """
-    top = topography > top_cut
-    if len(r) == 0 or (h[0] >= threshold and not top[0]):
+    r, h, topography = (np.asarray(a, dtype=float) for a in (r, h, topography))
+    in_spot = np.asarray(in_spot, dtype=bool)
+    if len(r) == 0 or not in_spot[0]:
         return 0.0
-    k = 0
-    while k < len(r):
-        if top[k]:
-            j = k
-            while j < len(r) and top[j]:
-                j += 1
-            if j == len(r):
-                return float(r[-1])
-            if h[j] >= threshold:
-                return _crossing(r, topography, top_cut, k) if k > 0 else 0.0
-            k = j
-        elif h[k] >= threshold:
-            return _crossing(r, h, threshold, k) if k > 0 else 0.0
-        k += 1
-    return float(r[-1])
+    k = int(np.flatnonzero(in_spot)[-1])
+    if k == len(r) - 1:
+        return float(r[-1])
+    if topography[k + 1] > top_cut:
+        return _crossing(r, topography, top_cut, k + 1)
+    if h[k + 1] >= threshold and h[k + 1] > h[k]:
+        return _crossing(r, h, threshold, k + 1)
+    return float(0.5 * (r[k] + r[k + 1]))
 
 
-def contact_radius(grid, p):
-    """Radius (m) where the film pressure along y = 0 first falls below 1% of its maximum
-    beyond the maximum, linearly interpolated; 0 for no positive pressure, NaN when it never
-    falls that low inside the domain (the domain is too small)."""
-    r, line = axis_profile(grid, p)
-    peak_index = int(np.argmax(line))
-    peak = line[peak_index]
+def contact_radius(grid, field):
+    """Radius (m) of the contact spot from the traction on the elastomer ``field`` = q
+    (= p + Pi, Pa) along the positive x axis (the row(s) adjacent to y = 0): scanning from the
+    outer boundary inwards, the outermost point where it rises through
+    ``CONTACT_EDGE_FRACTION`` (1%) of its largest value on that axis, linearly interpolated;
+    0 when it has no positive value, NaN when it is above that level at the domain's outer
+    edge (the domain is too small).
+
+    q is smooth and is the contact pressure inside a dry spot; the film pressure p is not:
+    with a steep isotherm it spikes at the origin of a fresh dry spot (above the Hertz peak)
+    and falls just beside it, so its first fall below 1% of its peak, the former definition,
+    was found at 0.3 um at an 80 um contact. Only the outer edge is read: what q does inside it does not
+    matter beyond setting the largest value."""
+    r, line = axis_profile(grid, field)
+    if len(line) == 0:
+        return 0.0
+    peak = float(np.max(line))
     if not peak > 0:
         return 0.0
-    g = line[peak_index:] - CONTACT_EDGE_FRACTION * peak
-    below = np.flatnonzero(g < 0)
-    if below.size == 0:
+    cut = CONTACT_EDGE_FRACTION * peak
+    if line[-1] >= cut:
         return math.nan
-    k = peak_index + below[0]  # >= 1: the peak itself is above the cut
-    return float(r[k - 1] + (r[k] - r[k - 1]) * (line[k - 1] - CONTACT_EDGE_FRACTION * peak) / (line[k - 1] - line[k]))
+    k = int(np.flatnonzero(line >= cut)[-1])  # < len - 1: the last sample is below the cut
+    return _crossing(r, line, cut, k + 1)
 
 
 def _top_cut(topography):
@@ -174,16 +190,20 @@ def spot_mask(grid, h, topography, threshold):
 
 
 def contact_line_radii(grid, h, topography, threshold):
-    """``(r_cl_axis, r_cl_diagonal)`` (m): distance from the origin to the first non-dry point
-    along y = 0 and along y = x (see :func:`first_wet_point`); 0 when the origin is not dry."""
+    """``(r_cl_axis, r_cl_diagonal)`` (m): the dry spot's outermost extent from the origin along
+    y = 0 and along y = x (:func:`spot_extent` of :func:`spot_mask` on the ray); 0 when the
+    origin is not dry. On the axis a sample is in the spot when the cells of every row
+    adjacent to y = 0 are."""
     if threshold <= 0 or not center_value(grid, dry_mask(h, topography, threshold)) == 1:
         return 0.0, 0.0
     cut = _top_cut(topography)
+    spot = spot_mask(grid, h, topography, threshold).astype(float)
     radii = []
     for profile in (axis_profile, diagonal_profile):
         r, hr = profile(grid, h)
         _, zr = profile(grid, topography)
-        radii.append(first_wet_point(r, hr, zr, threshold, cut))
+        _, sr = profile(grid, spot)
+        radii.append(spot_extent(r, sr == 1, hr, zr, threshold, cut))
     return tuple(radii)
 
 
@@ -205,7 +225,7 @@ def diagnostics_row(grid, topography, state, result=None, outflow_total=0.0, dry
         h_center=center_value(grid, h),
         h_min=float(np.min(h)),
         p_center=center_value(grid, p),
-        contact_radius=contact_radius(grid, p),
+        contact_radius=contact_radius(grid, q),
         A_dry=integral(grid, dry_mask(h, topography, dry_threshold)),
         A_spot=integral(grid, spot_mask(grid, h, topography, dry_threshold)),
         r_cl_axis=r_axis,

@@ -8,10 +8,13 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from elastic.topography import pillar_profile
+from elastic import reference as ref
+from elastic.topography import jittered_square_array, pillar_array, pillar_profile
 
 from filmflow import diagnostics as dg
+from filmflow.grid import FilmGrid
 from filmflow.state import FilmState, StepResult
+from filmflow.wetting import spinodal_thickness
 
 L = 100e-6
 
@@ -172,3 +175,102 @@ def test_spot_area_keeps_only_the_dry_region_connected_to_the_origin(symmetry):
     # the ring alone (wet origin): no spot
     h_ring = np.where((r > ring[0]) & (r < ring[1]), h_star, 10 * h_star)
     assert dg.diagnostics_row(g, np.zeros_like(h), state(g, h_ring), dry_threshold=2 * h_star)["A_spot"] == 0
+
+
+# ------------------------------------------------------------------ contact radius from q
+
+@pytest.mark.parametrize("symmetry", ["none", "quarter"])
+def test_contact_radius_is_read_from_outside_and_ignores_a_spike_or_dry_spot_at_the_origin(symmetry):
+    # a Hertz contact of a ~ 80 um (E = 1.365 MPa, nu = 0.499, R = 1 mm, F = 1.2 mN)
+    e_star = 1.365e6 / (1 - 0.499**2)
+    a = ref.hertz_contact_radius(1.2e-3, 1e-3, e_star)
+    p0 = ref.hertz_peak_pressure(a, 1e-3, e_star)
+    g = FilmGrid(1.5 * a, 192, symmetry)                 # dx = a / 64
+    r = np.hypot(g.X, g.Y)
+    hertz = ref.hertz_pressure(r, p0, a)
+    spiked = np.where(r < 3 * g.dx, 2 * p0, hertz)       # a spike of twice the peak at the origin
+    # what the film pressure of a fresh dry spot looks like: the spike, then ~0 across the
+    # spot (Pi carries the load there), the Hertz pressure outside it
+    dry_spot = np.where((r >= 3 * g.dx) & (r < 15e-6), 1e-4 * p0, spiked)
+    radii = [dg.contact_radius(g, q) for q in (hertz, spiked, dry_spot)]
+    assert abs(radii[0] - a) < 2 * g.dx
+    assert max(radii) - min(radii) < g.dx, radii
+    # the dry-spot field does fool the first fall below 1% of the peak beyond it (the former
+    # definition): it falls there at the spot's edge, not the contact's
+    x, line = dg.axis_profile(g, dry_spot)
+    k = int(np.argmax(line))
+    assert x[k + np.flatnonzero(line[k:] < dg.CONTACT_EDGE_FRACTION * line[k])[0]] < 15e-6
+    # diagnostics_row reads q, not p: p the dry-spot field, q the Hertz traction
+    row = dg.diagnostics_row(g, np.zeros(g.shape),
+                             FilmState(0.0, np.full(g.shape, 1e-7), dry_spot, np.zeros(g.shape), hertz, 0.0))
+    assert row["contact_radius"] == radii[0]
+    # q above the cut at the outer edge: NaN (domain too small)
+    assert math.isnan(dg.contact_radius(g, ref.hertz_pressure(r, p0, 2 * g.half_width)))
+
+
+# ------------------------------------------------- contact line on a pillar array with rings
+
+PERIOD, R_P, H_P, EDGE = 25e-6, 3.5e-6, 1e-6, 2.5e-6
+H_STAR, H_WET, RING = 50e-9, 300e-9, 1.5e-6
+THRESHOLD = spinodal_thickness(H_STAR, 3, 2)             # 75 nm
+# a pillar top is where z_topo > 1% h_p: out to R1 from the pillar's axis
+R1 = scipy.optimize.brentq(lambda r: pillar_profile(r, R_P, H_P, EDGE) - 0.01 * H_P, R_P, R_P + EDGE)
+D1 = math.sqrt(2) * PERIOD / 2                           # the first diagonal pillar's axis from the origin
+
+
+def pillar_film(symmetry, spot, rings=True):
+    """A 4 x 4 pillar array (0.625 um cells) and the film ``h``: ``H_STAR`` where ``spot(X, Y)``
+    and on the pillar tops, ``H_WET`` elsewhere and (``rings``) in a wet ring of width ``RING``
+    round every pillar top, where the elastomer tents over the pillar."""
+    g = FilmGrid(50e-6, 160, symmetry)
+    centres, radii, heights = jittered_square_array(PERIOD, 4, R_P, H_P)
+    z = pillar_array(g.x, g.y, centres, radii, heights, EDGE)
+    top = z > dg.PILLAR_TOP_FRACTION * z.max()
+    d = np.min([np.hypot(g.X - cx, g.Y - cy) for cx, cy in centres], axis=0)
+    h = np.where(spot(g.X, g.Y), H_STAR, H_WET)
+    if rings:
+        h[~top & (d < R1 + RING)] = H_WET
+    h[top] = H_STAR
+    return g, z, h
+
+
+@pytest.mark.parametrize("symmetry", ["none", "quarter"])
+def test_a_diamond_spot_that_has_gone_round_the_pillars_and_their_wet_rings(symmetry):
+    c = 40e-6
+    g, z, h = pillar_film(symmetry, lambda x, y: np.abs(x) + np.abs(y) < c)
+    row = dg.diagnostics_row(g, z, FilmState(0.0, h, np.zeros_like(h), np.zeros_like(h), np.zeros_like(h), 0.0),
+                             dry_threshold=THRESHOLD)
+    # the axis samples are the row(s) at y = +-dx/2, where the diamond ends at x = c - dx/2
+    assert row["r_cl_axis"] == pytest.approx(c - g.dx / 2, abs=g.dx)
+    assert row["r_cl_diagonal"] == pytest.approx(c / math.sqrt(2), abs=math.sqrt(2) * g.dx)
+    # beyond the far side of the first diagonal pillar's wet ring (23.8 um): not the ring's
+    # inner edge (11.6 um), which the first wet point on the ray is
+    assert row["r_cl_diagonal"] > D1 + R1 + RING
+    assert row["r_cl_axis"] / row["r_cl_diagonal"] == pytest.approx(math.sqrt(2), rel=0.02)
+    rows = [dict(time=0.0, A_dry=0.0, A_spot=0.0, r_cl_axis=0.0, r_cl_diagonal=0.0), dict(row, time=1.0)]
+    assert dg.anisotropy(rows, H_P, levels=(39,))["39"] == pytest.approx(math.sqrt(2), rel=0.02)
+
+
+@pytest.mark.parametrize("symmetry", ["none", "quarter"])
+def test_a_round_spot_on_the_pillar_array_has_anisotropy_one(symmetry):
+    rs = 30e-6                                           # round the first pillar, short of the next ones
+    g, z, h = pillar_film(symmetry, lambda x, y: np.hypot(x, y) < rs)
+    r_axis, r_diag = dg.contact_line_radii(g, h, z, THRESHOLD)
+    assert r_axis == pytest.approx(rs, abs=g.dx) and r_diag == pytest.approx(rs, abs=math.sqrt(2) * g.dx)
+    assert r_axis / r_diag == pytest.approx(1, abs=0.03)
+
+
+@pytest.mark.parametrize("symmetry", ["none", "quarter"])
+@pytest.mark.parametrize("rings", [True, False])
+def test_a_spot_that_has_not_gone_round_the_first_diagonal_pillar_is_held_at_its_near_side(symmetry, rings):
+    # a disc of 20 um reaches past the first diagonal pillar's axis (17.7 um) beside it, but
+    # not its far side (23.8 um with the ring): on the diagonal the line is held at the inner
+    # edge of the wet ring, or without rings at the near edge of the top (where z_topo rises
+    # through 1% h_p)
+    g, z, h = pillar_film(symmetry, lambda x, y: np.hypot(x, y) < 20e-6, rings)
+    spot = dg.spot_mask(g, h, z, THRESHOLD)
+    assert (spot & ((g.X + g.Y) / math.sqrt(2) > D1)).any(), "the spot does not reach beside the pillar"
+    r_axis, r_diag = dg.contact_line_radii(g, h, z, THRESHOLD)
+    held = D1 - R1 - (RING if rings else 0.0)
+    assert r_diag == pytest.approx(held, abs=math.sqrt(2) * g.dx)
+    assert r_axis == pytest.approx(20e-6, abs=g.dx)
