@@ -40,6 +40,19 @@ def _as_config(config):
     raise ValueError(f"config must be a Config, a TOML path or a dict of sections, got {type(config).__name__}")
 
 
+def model_for(config):
+    """The model a configuration describes: the plane problem (filmflow.coupling.build_model)
+    or, with ``domain.symmetry = "axisymmetric"``, the rings of filmflow.axisymmetric. FiPy is
+    imported here, once the input is known good."""
+    if config.domain.symmetry == "axisymmetric":
+        from .axisymmetric import AxisymmetricFilm
+
+        return AxisymmetricFilm.from_config(config)
+    from .coupling import build_model
+
+    return build_model(config)
+
+
 def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoint_every=None):
     """Run ``config`` (a Config, a TOML path or a dict of sections) and return a :class:`RunResult`.
 
@@ -69,11 +82,10 @@ def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoi
     checkpoint = load_matching(out / CHECKPOINT, config) if resume else None
     if not resume:
         check_output_dir(out, overwrite)
-    from .coupling import build_model  # FiPy: only once the input is known good
     from .driver import run as drive
     from .io import RunWriter
 
-    model = build_model(config)
+    model = model_for(config)
     continued = {} if checkpoint is None else {"resume_steps": checkpoint["steps"],
                                                "resume_snapshots": checkpoint["snapshots"]}
     extra = {k: v for k, v in (("checkpoint", checkpoint), ("checkpoint_every", checkpoint_every)) if v is not None}
@@ -83,4 +95,4 @@ def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoi
     return RunResult(open_run(out), on_disk, summary.final_state, out)
 
 
-__all__ = ["RunResult", "open_run", "run"]
+__all__ = ["RunResult", "model_for", "open_run", "run"]

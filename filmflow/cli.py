@@ -41,9 +41,9 @@ def _execute(args, config):
     _check_out(args.out)
     check_output_dir(args.out, args.overwrite)
     # FiPy and the kernels: only once the input is known good
-    from .coupling import build_model
+    from .api import model_for
 
-    model = build_model(config)
+    model = model_for(config)
     with RunWriter(args.out, config, overwrite=args.overwrite) as writer:
         try:
             summary = run(model, writer, progress=not args.quiet)
@@ -276,9 +276,9 @@ def _parser():
     p = sub.add_parser("paper", help="run the paper's cases for Fig. 5, 7 or 8 and draw the figure")
     p.add_argument("--figure", type=int, choices=(5, 7, 8), required=True, help="paper figure")
     p.add_argument("--out", required=True, help="output directory (one sub-directory per case, reused)")
-    p.add_argument("--setting", choices=("small", "full"), default="full",
-                   help="full: the paper's 250 um contact (hours per case); small: a 40 um contact at the same "
-                        "resolution (minutes per case)")
+    p.add_argument("--setting", choices=("small", "medium", "full"), default="full",
+                   help="full: the paper's 250 um contact (about an hour per case); medium: an 80 um contact and "
+                        "small: a 40 um contact at the same resolution and contact pressure (minutes per case)")
     p.add_argument("--jobs", type=int, default=2, help="worker processes of the local Dask cluster (default 2)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")

@@ -207,13 +207,16 @@ class LoadConfig(_Section):
 @dataclass(frozen=True)
 class DomainConfig(_Section):
     """[domain]: the square [-L, L]^2 of the film, cells per side of the full square;
-    symmetry = "quarter" solves [0, L]^2 (cells/2 per side) with mirror planes."""
+    symmetry = "quarter" solves [0, L]^2 (cells/2 per side) with mirror planes;
+    symmetry = "axisymmetric" solves the flat substrate on the radius 0 <= r <= L (cells/2 rings
+    of the same dx; filmflow.axisymmetric)."""
 
     name = "domain"
     half_width: float = _param(1.75e-4, "m", "half width L of the square domain [-L, L]^2", low=0)
     cells: int = _param(128, "", "cells per side of the full domain", low=4, low_open=False, even=True)
-    symmetry: str = _param("none", "", "solve the full square or one quarter with mirror planes",
-                           choices=("none", "quarter"))
+    symmetry: str = _param("none", "", "solve the full square, one quarter with mirror planes, or the "
+                           "axisymmetric flat-substrate problem on one radius",
+                           choices=("none", "quarter", "axisymmetric"))
 
     @property
     def dx(self):
@@ -416,6 +419,13 @@ class Config:
                                                ("a defect off the origin", defect.enabled and
                                                 (defect.x != 0 or defect.y != 0)))
                          if on]
+        if d.symmetry == "axisymmetric":
+            needs = [why for why, bad in (("a flat substrate (substrate.period = inf)", not s.flat),
+                                          ("a deformable elastomer (elastomer.rigid = false)", self.elastomer.rigid),
+                                          ('elastomer.operator = "free"', self.elastomer.operator != "free"))
+                     if bad]
+            if needs:
+                raise ValueError(f"domain.symmetry = 'axisymmetric' needs {' and '.join(needs)}")
         if heterogeneous and d.symmetry != "none":
             raise ValueError(f"domain.symmetry = {d.symmetry!r} assumes mirror symmetry, broken by "
                              f"{' and '.join(heterogeneous)}; use domain.symmetry = \"none\"")

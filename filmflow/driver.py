@@ -199,7 +199,9 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
         writer.set_geometry(model.grid, model.topography)
 
     def record(state, result):
-        row = model_diagnostics(model, state, result, outflow)
+        # a model with diagnostics of its own (the axisymmetric one) gives its row itself
+        own = getattr(model, "diagnostics", None)
+        row = own(state, result, outflow) if own else model_diagnostics(model, state, result, outflow)
         summary.rows.append(row)
         if writer is not None:
             writer.write_step(row)

@@ -34,10 +34,15 @@ FIGURE_PERIODS = {5: PERIODS[:-1], 7: PERIODS, 8: PERIODS[:-1]}
 
 # Fig. 5's moments r_cl_axis / h_p: the paper's, and smaller ones for the small contact
 # (a = 40 um: the rim of the contact dries and the spot joins it at r_cl_axis = 7-22 um)
-FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "small": (6, 8, 10, 15, 20)}
+FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "medium": (10, 20, 30, 40, 60), "small": (6, 8, 10, 15, 20)}
 
 # a/R of the paper (a = 250 um, R = 2 mm): keeps p0 = 2 E* a / (pi R) = 145 kPa at any a
 CONTACT_OVER_RADIUS = 0.125
+
+# The wetting energetics of every setting: spreading energy W (J/m^2; 0 = gamma_L (1 - cos 30 deg)),
+# the exponents (n, m) of Pi and the precursor h* (m). The paper does not give them; they are
+# chosen by the criteria of docs/calibration.md.
+ISOTHERM = {"adhesion_energy": 0.0, "exponents": (3.0, 2.0), "precursor": 50e-9}
 
 SETTINGS = {
     # contact radius a (m), pillar edge s_p (m), cell size (m), precursor h* (m), end time (s),
@@ -53,9 +58,11 @@ SETTINGS = {
     # 0.77790 -> 0.77814 s, t_nuc 0.0810 -> 0.0801 s (the same step of ~3 ms), the end volume
     # within 3e-4, 27% fewer iterations; flat t_edge 1.6494 -> 1.6552 s (+0.35%, where a 3x
     # tighter time.tolerance moves it 0.7-0.9%), 28% fewer iterations
-    "small": {"contact_radius": 40e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "precursor": 50e-9, "end": 5.0,
+    "small": {"contact_radius": 40e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "end": 5.0,
               "dt_max": 0.1, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4},
-    "full": {"contact_radius": 250e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "precursor": 50e-9, "end": 60.0,
+    "medium": {"contact_radius": 80e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "end": 20.0,
+               "dt_max": 0.3, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4},
+    "full": {"contact_radius": 250e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "end": 60.0,
              "dt_max": 1.0, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4},
 }
 
@@ -102,7 +109,9 @@ def case_config(period, setting="small"):
         "solver": {"max_iterations": 80, "linear_tolerance": s["linear_tolerance"],
                    "tolerance": s.get("solver_tolerance", 1e-6)},
         "wetting": {"enabled": True, "contact_angle": 30.0, "surface_tension": 0.022,
-                    "precursor": s["precursor"]},
+                    "adhesion_energy": s.get("adhesion_energy", ISOTHERM["adhesion_energy"]),
+                    "exponents": list(s.get("exponents", ISOTHERM["exponents"])),
+                    "precursor": s.get("precursor", ISOTHERM["precursor"])},
         "defect": {"enabled": True, "radius": 5e-6, "contact_angle": 90.0, "edge_width": 2e-6},
     })
 

@@ -119,3 +119,28 @@ def test_dry_spot_growth_converges_under_grid_refinement(flat):
 
     assert np.abs(spot(coarse_rows) / spot(fine_rows) - 1).max() < 0.015
     assert t_nuc(coarse_rows) == pytest.approx(t_nuc(fine_rows), rel=0.02)
+
+
+def test_plane_code_agrees_with_the_axisymmetric_solver(flat):
+    """The same flat case on rings (filmflow.axisymmetric: the ring-load kernel instead of the
+    zero-padded FFT, Newton on the dense Jacobian instead of the fixed point, a disc of radius L
+    instead of the square): the squeeze before nucleation (h_center within 3% at 5-30 ms), t_nuc
+    within 5% and sqrt(A_spot)(t) within 3% at 0.2-0.6 s. Measured: h_center <= 1.3%, t_nuc
+    0.0383 s (plane) / 0.0371 s (rings), sqrt(A_spot) <= 1.5%; the plane code's own grid
+    error on sqrt(A_spot) is 0.6% (the refinement test below), the rest is the square's
+    corners and its open boundary against the disc's."""
+    from filmflow.api import model_for
+
+    _, rows, _ = flat
+    axi = run(model_for(FLAT.updated({"domain": {"symmetry": "axisymmetric"}})))
+    assert axi.status == "completed", axi.message
+
+    def at(rows, key, times, f=lambda v: v):
+        return np.interp(times, [r["time"] for r in rows], f(np.array([r[key] for r in rows])))
+
+    early = np.array([0.005, 0.01, 0.02, 0.03])
+    assert np.abs(at(rows, "h_center", early) / at(axi.rows, "h_center", early) - 1).max() < 0.03
+    assert axi.dewetting["t_nuc"] == pytest.approx(next(r["time"] for r in rows if r["A_dry"] > 0), rel=0.05)
+    late = np.array([0.2, 0.3, 0.4, 0.5, 0.6])
+    plane, rings = at(rows, "A_spot", late, np.sqrt), at(axi.rows, "A_spot", late, np.sqrt)
+    assert np.abs(plane / rings - 1).max() < 0.03, plane / rings

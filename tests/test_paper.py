@@ -9,14 +9,14 @@ import pytest
 from filmflow import paper
 
 
-@pytest.mark.parametrize("setting", ["small", "full"])
+@pytest.mark.parametrize("setting", ["small", "medium", "full"])
 @pytest.mark.parametrize("period", paper.PERIODS)
 def test_cases_keep_the_paper_material_array_and_contact_pressure(period, setting):
     cfg = paper.case_config(period, setting)
     assert cfg.elastomer.young == 1.365e6 and cfg.elastomer.poisson == 0.499 and cfg.liquid.viscosity == 0.2646
     assert cfg.hertz_peak_pressure == pytest.approx(145e3, rel=0.01)
     assert cfg.wetting.enabled and cfg.defect.enabled and (cfg.defect.x, cfg.defect.y) == (0.0, 0.0)
-    assert cfg.hertz_contact_radius == pytest.approx(40e-6 if setting == "small" else 250e-6)
+    assert cfg.hertz_contact_radius == pytest.approx({"small": 40e-6, "medium": 80e-6, "full": 250e-6}[setting])
     # resolved: the pillar edge (the paper's 2.5 um) over 4 cells and the contact-line zone
     # E* h*^2 / W over 2 cells, so no ResolutionWarning
     assert cfg.warnings() == []
@@ -31,7 +31,7 @@ def test_cases_keep_the_paper_material_array_and_contact_pressure(period, settin
 
 
 def test_an_unknown_setting_is_refused_by_name():
-    with pytest.raises(ValueError, match=r"setting must be one of \['full', 'small'\].*'quick'"):
+    with pytest.raises(ValueError, match=r"setting must be one of \['full', 'medium', 'small'\].*'quick'"):
         paper.case_config(25e-6, "quick")
 
 
