@@ -34,6 +34,15 @@ DOMAIN_OVER_CONTACT = 1.5
 PRECURSOR_OVER_PILLAR = 0.2
 # Cells wanted across the contact-line zone E* h*^2 / W where Pi acts (docs/model.md section 5).
 CELLS_PER_PROCESS_ZONE = 2.0
+# solver.tolerance = 0 (the default) follows the time error: the fixed point is converged to this
+# fraction of time.tolerance, the local error allowed per step. CVODE's ratio (its nonlinear
+# convergence test, nlscoef = 0.1): the error the fixed point leaves in a step stays a tenth of
+# the error the step is allowed, so it neither decides the step size through the error estimate
+# nor asks for precision the step does not have. A fixed default did not follow time.tolerance:
+# at 1e-6 against the default 1e-3 a hand-written paper-scale d_p = 25 um case stalled at its
+# attainable precision and the step fell from 5e-7 to 2e-9 s, as reported (docs/numerics.md,
+# "Default tolerances"). The paper settings set 1e-4, this ratio, explicitly.
+NONLINEAR_OVER_LOCAL_ERROR = 0.1
 
 
 def _param(default, unit, doc, *, low=None, high=None, low_open=True, high_open=False,
@@ -266,13 +275,22 @@ class SolverConfig(_Section):
     """[solver]: the fixed-point iteration of one implicit step and its linear solves."""
 
     name = "solver"
-    tolerance: float = _param(1e-6, "", "relative RMS tolerance (residual and change of h) that stops the fixed-point iteration", low=0, high=1,
-                              high_open=True)
+    tolerance: float = _param(0.0, "", "relative RMS tolerance (residual and change of h) that stops the "
+                              "fixed-point iteration; 0 = follow time.tolerance: "
+                              f"{NONLINEAR_OVER_LOCAL_ERROR:g} x time.tolerance (CVODE's ratio)", low=0,
+                              low_open=False, high=1, high_open=True)
     max_iterations: int = _param(60, "", "fixed-point iterations before the step is rejected", low=1,
                                  low_open=False)
     anderson_depth: int = _param(20, "", "Anderson mixing depth (0 = plain fixed point)", low=0, low_open=False)
     linear_tolerance: float = _param(1e-1, "", "relative tolerance of the film increment's GMRES (a defect correction: loose is enough)", low=0, high=1,
                                      high_open=True)
+
+    def fixed_point_tolerance(self, time):
+        """The tolerance the fixed point uses: ``tolerance`` if set (> 0), else
+        ``NONLINEAR_OVER_LOCAL_ERROR * time.tolerance`` (``time`` a TimeConfig or a number)."""
+        if self.tolerance > 0:
+            return self.tolerance
+        return NONLINEAR_OVER_LOCAL_ERROR * float(getattr(time, "tolerance", time))
 
 
 @dataclass(frozen=True)

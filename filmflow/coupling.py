@@ -143,7 +143,10 @@ class CoupledFilm:
 
 
 def build_model(config):
-    """The coupled model for a resolved :class:`filmflow.config.Config`."""
+    """The coupled model for a resolved :class:`filmflow.config.Config`. The fixed point's
+    tolerance is ``solver.tolerance``, or, when that is 0 (the default), the tenth of
+    ``time.tolerance`` it follows (SolverConfig.fixed_point_tolerance); ``model.tolerance``
+    holds the value used."""
     e, liq, sub, dom, sol = config.elastomer, config.liquid, config.substrate, config.domain, config.solver
     grid = FilmGrid(dom.half_width, dom.cells, dom.symmetry)
     z = None
@@ -162,7 +165,7 @@ def build_model(config):
     if disjoining is not None and e.rigid:
         raise ValueError("wetting.enabled = true needs a deformable elastomer (elastomer.rigid = false)")
     model = CoupledFilm(grid, e.young, e.poisson, e.radius, liq.viscosity, config.load.force, topography=z,
-                        operator=e.operator, rigid=e.rigid, tolerance=sol.tolerance,
+                        operator=e.operator, rigid=e.rigid, tolerance=sol.fixed_point_tolerance(config.time),
                         max_iterations=sol.max_iterations, anderson_depth=sol.anderson_depth,
                         linear_tolerance=sol.linear_tolerance, disjoining=disjoining)
     model.config = config

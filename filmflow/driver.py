@@ -11,7 +11,14 @@ the solver could not do (no convergence, a failed linear solve, an exception ins
 step, non-finite fields) is retried half as long.
 Steps never exceed ``time.dt_max`` nor overshoot ``time.end``. The run gives up, as a
 failure, when one step has been retried ``time.max_retries`` times in a row (the step is
-then 1/2^max_retries of what the controller asked for) or falls below ``time.dt_min``.
+then 1/2^max_retries of what the controller asked for) or falls below ``time.dt_min``, and
+when failures spread over several steps hold the step below that same 1/2^max_retries of the
+step the error control last chose itself (``StepController.requested``; ``time.dt_initial``
+before it has chosen one): the solver cannot do the steps accuracy asks for, and going on
+would creep at a small fraction of them (as reported, a hand-written paper-scale case at
+solver.tolerance = 1e-6 took 32 steps in 16 minutes to t = 1.3e-6 s, dt 5e-7 -> 2e-9 s); the
+message names the keys to change. A stalled fixed point within STALL_ACCEPT of its tolerance
+is not a failure (filmflow.fixedpoint): the error control judges it like a converged step.
 
 On any failure the last good state is written as a snapshot, every file is kept,
 ``summary.json`` says what happened, and RunError is raised with a message naming the
@@ -114,6 +121,23 @@ class Progress:
 
 def _finite(state):
     return all(np.isfinite(a).all() for a in (state.h, state.p, state.w, state.q)) and math.isfinite(state.apex)
+
+
+def _held_down(model, where, dt, chosen, floor, reason):
+    """The message of a run whose failed steps keep the step below ``floor`` times the
+    ``chosen`` step of the error control, naming the keys to change."""
+    cfg = model.config
+    tol = getattr(model, "tolerance", None)
+    if cfg.solver.tolerance == 0:
+        now = "now 0: a tenth of time.tolerance" + ("" if tol is None else f", {tol:.3g}")
+    else:
+        now = f"now {cfg.solver.tolerance:.3g}; 0 follows time.tolerance"
+    return (f"the run gave up {where}: failed steps hold the step at {dt:.3g} s, below {floor:.3g} x the "
+            f"{chosen:.3g} s the time error control last chose (time.max_retries = {cfg.time.max_retries} "
+            f"halvings): the solver fails at the step sizes accuracy asks for (last failure: {reason}). "
+            f"Raise solver.tolerance ({now}) or solver.max_iterations (now {cfg.solver.max_iterations}); "
+            f"start with a time.dt_initial (now {cfg.time.dt_initial:g} s) nearer the steps the run takes; "
+            f"or raise time.max_retries to let the step fall further")
 
 
 def controller_for(config):
@@ -263,6 +287,11 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                                      if retries > T.max_retries else f"a step below time.dt_min = {T.dt_min:g} s")
                             msg = f"the run gave up {where} after {limit}; last failure: {reason}"
                             raise RunError(finish("failed", msg).message, summary)
+                        chosen = getattr(control, "requested", None) or T.dt_initial
+                        floor = control.shrink ** T.max_retries
+                        if dt < floor * chosen:
+                            raise RunError(finish("failed", _held_down(model, where, dt, chosen, floor,
+                                                                       reason)).message, summary)
                         continue
                     retries = 0
                     control.accept(state)

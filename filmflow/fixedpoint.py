@@ -36,7 +36,10 @@ patch of fixed size keeps the long waves, where the residual is the error itself
 change already measures; weighed by volume, it does not let the dry cells (h ~ h*) decide
 (patch_balance). A step is given up early when its residual has grown ``diverge_factor`` times
 above its best, or when its contraction rate cannot reach the tolerance within
-``max_iterations``. Every linear solve is checked; a failed one rejects the step.
+``max_iterations`` (a stall). A stall whose best iterate met every test to ``STALL_ACCEPT``
+(3) times the tolerance returns that iterate as converged, for the driver's error control to
+judge (the iteration at its attainable precision, just above the tolerance, is not a reason
+to shorten the step). Every linear solve is checked; a failed one rejects the step.
 
 The rigid sphere (no elastomer, h = D + g0) is one scalar equation solved by the secant
 method (RigidSecant).
@@ -90,6 +93,18 @@ class Anderson:
 # the traction form's penalty factor on the thin cells (dq = 0 there)
 PENALTY = 1e6
 
+# A stalled iteration (its contraction too slow to reach the tolerance in the iterations left,
+# or out of iterations) whose best iterate met every test to STALL_ACCEPT times the tolerance
+# is returned as converged, that iterate as the new state: the driver's error control then
+# judges it like any other step. The reason: the tolerance is a tenth of the local time error a
+# step may have (config.NONLINEAR_OVER_LOCAL_ERROR), so 3 x it is still a third of that budget,
+# and the fixed-point error enters the error estimate (Milne's factor, at most 1/2) as at most
+# a sixth of it; a step it spoils is rejected on accuracy and retried at the size accuracy
+# asks for. Rejected instead, such a stall (the iteration at its attainable precision, just
+# above the tolerance) halved the step, and the step after it again (as reported, a
+# hand-written paper-scale case at solver.tolerance = 1e-6 stalled from dt = 5e-7 to 2e-9 s).
+STALL_ACCEPT = 3.0
+
 
 def _rms(a):
     return float(np.sqrt(np.mean(a**2)))
@@ -133,14 +148,16 @@ class FixedPoint:
     (traction_fraction L)``), ``film_form_cells`` (the film form alone: its local stiffness is
     exact at ``k0 = pi / (n dx)``), ``distributive_cells`` and ``distributive_cells_max`` (in
     the distributive increment k0 follows the thin film's crossover, within ``pi / (n dx)`` for
-    n between them; FixedPoint.film_wavenumber).
+    n between them; FixedPoint.film_wavenumber), ``stall_accept`` (a stalled iteration whose
+    best iterate met every test to this factor times the tolerance is returned as converged,
+    ``stalled`` set; 1 or less: never; see STALL_ACCEPT).
     """
 
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-1,
                  traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
                  distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8,
                  traction_fraction=1.0, film_form_cells=2.0, distributive_cells=4.0, distributive_cells_max=6.0,
-                 residual_factor=10.0, patch_fraction=1 / 64):
+                 residual_factor=10.0, patch_fraction=1 / 64, stall_accept=STALL_ACCEPT):
         self.equations = equations
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
@@ -149,6 +166,7 @@ class FixedPoint:
         self.reassemble = float(reassemble)
         self.max_norm_factor = float(max_norm_factor)
         self.residual_factor = float(residual_factor)
+        self.stall_accept = float(stall_accept)
         # the guard's patch: patch_fraction L, in whole cells (one cell up to 128^2 full cells)
         self.patch_fraction = float(patch_fraction)
         self._patch = max(1, int(self.patch_fraction * equations.grid.half_width / equations.grid.dx + 1e-9))
@@ -295,7 +313,8 @@ class FixedPoint:
         """One backward-Euler step of ``dt`` (s) from ``state``; ``guess`` a FilmState whose
         (q, apex) start the iteration (a predictor), else the old state's. The distributive
         increment first; if its linear solve fails, or it diverges, the film form (slower).
-        A stalled distributive iteration is returned as it is: the step is retried shorter.
+        A stalled distributive iteration is returned as it is: the step is retried shorter,
+        unless it came within STALL_ACCEPT of the tolerance (then it is returned converged).
         The film form after a stall rescued none of 13 stalled steps of the paper-scale
         d_p = 25 um case (it stalled or diverged too, ~10% of the run's iterations) and none
         in the test suite."""
@@ -335,6 +354,19 @@ class FixedPoint:
         def failed(message, it, residual, stalled=False):
             last = e.state(t_step, h, q, w, apex)
             return StepResult(last, dt, False, it, residual, history=history, message=message, stalled=stalled)
+
+        # the best iterate that met every test to stall_accept x the tolerance (STALL_ACCEPT)
+        near = None
+
+        def stall(message, it):
+            if near is None:
+                return failed(message, it, history[-1], stalled=True)
+            measure, h_n, q_n, w_n, apex_n, net_div_n, residual_n, largest_n, it_n = near
+            stats["largest"], stats["stall_accepted"] = largest_n, it_n
+            return StepResult(e.state(t_step, h_n, q_n, w_n, apex_n), dt, True, it, residual_n,
+                              outflow=-dt * e.grid.integral(net_div_n), history=history, stalled=True,
+                              message=f"accepted at iteration {it_n} ({measure:.2e}, within {self.stall_accept:g} x "
+                                      f"the tolerance {self.tolerance:.1e}) after a stall: {message}")
 
         previous = None
         for it in range(1, self.max_iterations + 1):
@@ -383,12 +415,17 @@ class FixedPoint:
                 outflow = -dt * e.grid.integral(net_div)
                 stats["largest"] = largest
                 return StepResult(new, dt, True, it, residual, outflow=outflow, history=history)
+            loose, tol_l = self.stall_accept * self.tolerance, self.stall_accept * tol_r
+            if (self.stall_accept > 1 and change < loose and largest_change < self.max_norm_factor * loose
+                    and guard < tol_l and largest < self.max_norm_factor * tol_l
+                    and (near is None or history[-1] < near[0])):
+                near = (history[-1], h, q, w, apex, net_div, residual, largest, it)
             if history[-1] > max(self.diverge_factor * min(history), 10.0):
                 return failed(f"the fixed point diverged: residual {history[-1]:.2e} at iteration {it}, "
                               f"more than {self.diverge_factor:g} x its best {min(history):.2e}", it, history[-1])
             doomed = self._doomed(history)
             if doomed:
-                return failed(doomed, it, history[-1], stalled=True)
+                return stall(doomed, it)
             if not distributive:
                 try:
                     dq, dD = e.traction_increment(dh, self.traction_tolerance)
@@ -413,9 +450,8 @@ class FixedPoint:
                     return failed(f"iteration {it}: the film closed (h <= 0) even on a shortened increment",
                                   it, history[-1])
             q, apex, h, w = q_next, apex_next, h_next, w_next
-        return failed(f"fixed point did not converge in {self.max_iterations} iterations "
-                      f"(residual {history[-1]:.2e} > tolerance {self.tolerance:.1e})",
-                      self.max_iterations, history[-1], stalled=True)
+        return stall(f"fixed point did not converge in {self.max_iterations} iterations "
+                     f"(residual {history[-1]:.2e} > tolerance {self.tolerance:.1e})", self.max_iterations)
 
     def _doomed(self, history, window=6, margin=1.5):
         """Why the step cannot converge in its remaining iterations, or "" (rate over ``window``)."""

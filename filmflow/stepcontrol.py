@@ -39,7 +39,9 @@ than it. The first step (no history) is accepted and grows by ``first_growth``. 
 solver could not do is retried ``shrink`` times shorter, and the steps after it stay below the
 failed size (a ceiling that rises by ``ceiling_growth`` per accepted step): without it the
 accuracy control asked for the failed size again at once and every second attempt failed (113
-of 253 attempts in a soft squeeze).
+of 253 attempts in a soft squeeze). ``requested`` is the step the error control chose before
+failures held the step down (the largest it chose since, until accuracy limits the step
+again): the driver stops the run when failures keep the step far below it (filmflow.driver).
 
 The same extrapolation (of every field: the fixed point iterates on q and D) is the predictor
 each step starts from: it cuts the fixed-point iterations and keeps the step a pure function
@@ -100,6 +102,9 @@ class StepController:
         # attempt before this one was rejected
         self.accepted_dt, self.accepted_error, self.rejected_last = None, None, False
         self._pending = None
+        # the step size the error control last chose itself, and whether failed steps hold the
+        # step below it (the driver stops a run whose failures keep the step far below it)
+        self.requested, self.held = None, False
 
     def step_order(self):
         """The order k of the next step's error estimate: 0 on the first step (no estimate),
@@ -169,14 +174,20 @@ class StepController:
         self.last_error = error
         accepted = error is None or error <= self.tolerance
         factor = self.factor(error, k)
-        if accepted and self.predictive and error:
-            if self.accepted_error is not None:
-                e = 1.0 / (k + 1)
-                gustafsson = (self.safety * dt / self.accepted_dt * (self.tolerance / error) ** e
-                              * (self.accepted_error / error) ** e)
-                factor = min(factor, max(self.shrink_limit, gustafsson))
-            if self.rejected_last:
-                factor = min(factor, 1.0)
+        if accepted and self.predictive and error and self.accepted_error is not None:
+            e = 1.0 / (k + 1)
+            gustafsson = (self.safety * dt / self.accepted_dt * (self.tolerance / error) ** e
+                          * (self.accepted_error / error) ** e)
+            factor = min(factor, max(self.shrink_limit, gustafsson))
+        # the error control's own choice (the no-growth rule after a retry and the ceiling are
+        # the failures', not accuracy's, and are left out). While failures hold the step down,
+        # ``requested`` keeps the largest choice since the first of them, until accuracy itself
+        # limits the step (it asks for no growth) or the step is back at that size
+        choice = min(dt * factor, self.dt_max)
+        if not self.held or factor <= 1 or choice >= self.requested:
+            self.requested, self.held = choice, False
+        if accepted and self.predictive and error and self.rejected_last:
+            factor = min(factor, 1.0)
         if accepted:
             self._pending = (dt, None if error is None else max(error, 1e-2 * self.tolerance))
         else:
@@ -196,6 +207,9 @@ class StepController:
         """The next dt after a step the solver could not do."""
         self.ceiling = 0.9 * dt
         self.rejected_last = True
+        if self.requested is None:
+            self.requested = dt
+        self.held = True
         return dt * self.shrink
 
     # ---------------------------------------------------------------- checkpoints
@@ -205,7 +219,9 @@ class StepController:
              "ceiling": float(self.ceiling), "order": self.order, "history_length": len(self.history),
              "accepted_dt": -1.0 if self.accepted_dt is None else float(self.accepted_dt),
              "accepted_error": -1.0 if self.accepted_error is None else float(self.accepted_error),
-             "rejected_last": float(self.rejected_last)}
+             "rejected_last": float(self.rejected_last),
+             "requested": -1.0 if self.requested is None else float(self.requested),
+             "held": float(self.held)}
         for i, s in enumerate(self.history):
             d.update({f"history{i}_time": float(s.time), f"history{i}_apex": float(s.apex)})
             d.update({f"history{i}_{name}": getattr(s, name) for name in FIELDS})
@@ -222,6 +238,9 @@ class StepController:
         self.accepted_dt = None if d.get("accepted_dt", -1.0) < 0 else float(d["accepted_dt"])
         self.accepted_error = None if d.get("accepted_error", -1.0) < 0 else float(d["accepted_error"])
         self.rejected_last = bool(d.get("rejected_last", 0.0))
+        # absent from checkpoints written before the driver's step floor
+        self.requested = None if d.get("requested", -1.0) < 0 else float(d["requested"])
+        self.held = bool(d.get("held", 0.0))
         self.history = [FilmState(float(d[f"history{i}_time"]), apex=float(d[f"history{i}_apex"]),
                                   **{name: np.array(d[f"history{i}_{name}"]) for name in FIELDS})
                         for i in range(int(d.get("history_length", 0)))]

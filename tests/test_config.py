@@ -65,6 +65,8 @@ def test_partial_file_takes_defaults_and_int_for_float(tmp_path):
     ({"time": {"dt_initial": 10.0}}, ["dt_initial", "dt_max"]),
     ({"wetting": {"exponents": [2, 3]}}, ["wetting.exponents", "n > m > 1"]),
     ({"wetting": {"exponents": [3]}}, ["wetting.exponents", "pair"]),
+    ({"solver": {"tolerance": -1e-6}}, ["solver.tolerance", "-1e-06", "[0, 1)"]),
+    ({"solver": {"tolerance": 1.0}}, ["solver.tolerance", "1.0", "[0, 1)"]),
 ])
 def test_bad_values_name_the_key_value_and_range(data, words):
     with pytest.raises(ValueError) as err:
@@ -123,3 +125,24 @@ def test_spreading_energy_default_from_contact_angle():
     # gamma_L (1 - cos 30 deg) = 2.95 mJ/m^2 (docs/model.md section 3)
     assert w.spreading_energy == pytest.approx(2.95e-3, rel=2e-3)
     assert Config.from_dict({"wetting": {"adhesion_energy": 1e-2}}).wetting.spreading_energy == 1e-2
+
+
+def test_solver_tolerance_follows_the_time_tolerance_unless_set():
+    # solver.tolerance = 0 (the default) is a tenth of time.tolerance, CVODE's ratio; the model
+    # is built with the value it resolves to, and it keeps following time.tolerance through
+    # updated() and the TOML round trip; a value set is kept
+    from filmflow.config import NONLINEAR_OVER_LOCAL_ERROR
+    from filmflow.coupling import build_model
+
+    cfg = Config.from_dict({"domain": {"cells": 16}})
+    assert cfg.solver.tolerance == 0.0 and NONLINEAR_OVER_LOCAL_ERROR == 0.1
+    assert cfg.solver.fixed_point_tolerance(cfg.time) == pytest.approx(1e-4, rel=1e-12)
+    assert build_model(cfg).tolerance == pytest.approx(1e-4, rel=1e-12)
+    loose = cfg.updated({"time": {"tolerance": 1e-2}})
+    again = Config.from_toml_string(loose.to_toml())
+    assert again == loose and build_model(again).tolerance == pytest.approx(1e-3, rel=1e-12)
+    fixed = loose.updated({"solver": {"tolerance": 1e-6}})
+    assert Config.from_toml_string(fixed.to_toml()) == fixed and build_model(fixed).tolerance == 1e-6
+    # the file says what 0 means
+    solver = cfg.to_toml().split("\n[solver]\n")[1]
+    assert "\ntolerance = 0.0\n" in solver and "0 = follow time.tolerance" in solver

@@ -99,6 +99,72 @@ def test_non_converged_steps_are_retried_shorter():
     assert all(any(r["time"] == t for t in times) for r in s.rejections)
 
 
+class ShrinkingPrecisionDouble(ExponentialDecayDouble):
+    """Converges only on steps up to ``limit``, and every failed attempt lowers the limit by
+    ``loss``: a fixed point stalled at its attainable precision, which the shorter step does
+    not reach either (as reported of a paper-scale case at solver.tolerance = 1e-6: the step
+    fell from 5e-7 to 2e-9 s and stayed there)."""
+
+    limit, loss = 1e-2, 0.7
+
+    def step(self, state, dt, guess=None):
+        result = super().step(state, dt, guess)
+        if dt > self.limit:
+            self.limit *= self.loss
+            result.converged, result.stalled, result.message = False, True, "the fixed point stalls"
+        return result
+
+
+def test_failures_holding_the_step_far_below_the_error_controls_choice_stop_the_run(tmp_path):
+    # the error control asks for 0.0192 s; the failures, a few steps apart (each step retried
+    # fewer than time.max_retries times), push the step down. Without the floor the run crept
+    # on to time.dt_min (133 attempts); with it, it stops once the step is below 1/2^8 of the
+    # error control's choice (38 attempts) and says which keys to change
+    c = config(dt_min=1e-12)
+    model = ShrinkingPrecisionDouble(c)
+    with RunWriter(tmp_path, c) as w, pytest.raises(RunError) as err:
+        run(model, w, control=StepController(tolerance=0.9, dt_max=0.05))
+    message = str(err.value)
+    for word in ("at t = 0.0", "dt = ", "0.0192 s the time error control last chose", "time.max_retries = 8",
+                 "the fixed point stalls", "solver.tolerance", "time.dt_initial"):
+        assert word in message
+    assert "time.dt_min" not in message and len(model.calls) <= 40
+    assert err.value.summary.rejected >= 9 and err.value.summary.steps > 3
+    assert json.loads((tmp_path / "summary.json").read_text())["message"] == message
+    # time.max_retries sets the floor: 30 halvings let the step fall further
+    deep = ShrinkingPrecisionDouble(config(dt_min=1e-12, max_retries=30))
+    with pytest.raises(RunError, match="time.max_retries = 30 halvings"):
+        run(deep, control=StepController(tolerance=0.9, dt_max=0.05))
+    assert len(deep.calls) > 2 * len(model.calls)
+
+
+def test_the_error_controls_own_choice_is_kept_while_failures_hold_the_step_down():
+    # StepController.requested: after a failure the steps grow back under the ceiling, and the
+    # choice they make then (twice the step) is not accuracy's; it is kept until accuracy limits
+    # the step again (no growth asked for), and it survives a checkpoint
+    shape = (2, 2)
+
+    def film(t, h):
+        return FilmState(t, np.full(shape, h), *(np.zeros(shape),) * 3, apex=0.0)
+
+    c = StepController(tolerance=1e-3, order=1)
+    c.judge(film(0.0, 1.0), film(1e-3, 1.0), 1e-3)
+    c.accept(film(0.0, 1.0))
+    assert c.requested == pytest.approx(1.5e-3) and not c.held
+    c.failed(1.5e-3)
+    assert c.held and c.requested == pytest.approx(1.5e-3)
+    # an exact step (error 0) asks for twice the step: held down, the request stays
+    c.judge(film(1e-3, 1.0), film(1.6e-3, 1.0), 0.6e-3)
+    assert c.held and c.requested == pytest.approx(1.5e-3)
+    restored = StepController(tolerance=1e-3, order=1)
+    restored.load_state_dict(c.state_dict())
+    assert restored.held and restored.requested == c.requested
+    # a step whose error is at the tolerance: accuracy limits it, the request follows
+    state = film(1e-3, 1.0)
+    c.judge(state, film(1.6e-3, 1.0 - 5e-3), 0.6e-3)
+    assert c.last_error > c.tolerance and not c.held and c.requested < 0.6e-3
+
+
 def test_local_error_estimate_matches_backward_euler_error():
     # h = exp(-t/tau): the true local error of one backward-Euler step from the exact h_n is
     # h_n [1/(1 + dt/tau) - exp(-dt/tau)]; Milne's estimate from two exact states must match it
@@ -245,6 +311,7 @@ def test_stop_at_edge_ends_the_run_when_the_dry_spot_reaches_the_contact_edge(tm
             s = super().initial_state()
             r = np.hypot(self.grid.X, self.grid.Y)
             s.p[:] = np.maximum(0.0, 1 - (r / (0.5 * self.config.domain.half_width)) ** 2) * 1e5
+            s.q[:] = s.p  # the contact radius is read from the traction q (no Pi on the double)
             return s
 
     cfg = config().updated({"time": {"stop_at_edge": True}, "wetting": {"enabled": True, "precursor": 0.2e-6},

@@ -52,6 +52,40 @@ def test_a_stalled_step_is_returned_without_the_film_form_fallback():
     assert "fallback" not in scheme.last_stats and scheme.last_stats["distributive"]
 
 
+def test_a_stall_within_stall_accept_of_the_tolerance_returns_its_best_iterate_converged():
+    # the fixed point at its attainable precision, just above its tolerance: the iterations of a
+    # step (they do not depend on the tolerance, only where they stop) cut off at n, with the
+    # tolerance half of what iterate n meets. Accepted (STALL_ACCEPT = 3), not rejected: a
+    # rejection would halve the step for an error a third of what the step may have
+    from filmflow.fixedpoint import STALL_ACCEPT
+
+    model = soft()
+    state, dt = model.hertz_state(0.3e-6), 2e-3
+    probe = FixedPoint(model.equations, tolerance=1e-12, max_iterations=40)
+    probe.step(state, dt)
+    # the smallest tolerance at which each iterate passes every test of FixedPoint._iterate
+    met = [max(change, big / probe.max_norm_factor, guard / probe.residual_factor,
+               largest / (probe.max_norm_factor * probe.residual_factor))
+           for _, guard, largest, change, big in probe.last_stats["trace"]]
+    n = next(i for i, m in enumerate(met) if m < 1e-6) + 1
+    tol = met[n - 1] / 2
+    assert n >= 3 and min(met[:n - 1]) > tol  # no earlier iterate converges
+    results = {accept: FixedPoint(model.equations, tolerance=tol, max_iterations=n, stall_accept=accept).step(state, dt)
+               for accept in (STALL_ACCEPT, 1.0)}
+    ok, off = results[STALL_ACCEPT], results[1.0]
+    assert STALL_ACCEPT == 3.0
+    assert ok.converged and ok.stalled and ok.iterations == n and "after a stall" in ok.message
+    assert not off.converged and off.stalled and off.iterations == n
+    # the state returned carries the load and meets the residual test to 3x the tolerance,
+    # recomputed from its fields
+    e, new = model.equations, ok.state
+    h, _ = e.thickness(new.q, new.apex)
+    np.testing.assert_allclose(h, new.h, rtol=1e-12)
+    r, _ = e.residual(new.h, new.p, new.q, state.h, e.tangential_displacement(state.q), dt)
+    assert np.sqrt(np.mean((r * dt / new.h) ** 2)) < STALL_ACCEPT * probe.residual_factor * tol
+    assert abs(e.load_error(new.q)) < 1e-9 and np.isfinite(ok.outflow)
+
+
 def test_the_crossover_wavenumber_is_where_a_mode_relaxes_by_half_in_one_step():
     # a uniform film h over the half-space, linearised backward Euler: a thickness mode of
     # wavenumber k keeps 1 / (1 + dt M k^2 K(k)) of itself in one step, K(k) the elastic
