@@ -147,7 +147,7 @@ class AxisymmetricFilm:
             n, m = w.exponents
             disjoining = DisjoiningPressure(energy, w.precursor, float(n), float(m))
         model = cls(grid, e.young, e.poisson, e.radius, config.liquid.viscosity, config.load.force, disjoining,
-                    tolerance=config.solver.tolerance,
+                    tolerance=config.solver.fixed_point_tolerance(config.time),
                     max_iterations=config.solver.max_iterations)
         model.config = config
         model._dry = dry_threshold(config)

@@ -141,7 +141,7 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     tolerances = [check_tolerance("tolerances", t) for t in (tolerances or [])]
     if reference_tolerance is not None:
         reference_tolerance = check_tolerance("reference_tolerance", reference_tolerance)
-    ref_tol = reference_tolerance or min([config.solver.tolerance] + tolerances)
+    ref_tol = reference_tolerance or min([config.solver.fixed_point_tolerance(config.time)] + tolerances)
 
     # 1. the sequential scheme with its own step control
     seq_model = build_model(config)
@@ -200,7 +200,7 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
         "max_iterations_monolithic": max((s["result"].iterations for s in mono_steps), default=0),
         "max_load_error_monolithic": max((abs(grid.integral(s["result"].state.q) / force - 1) for s in mono_steps),
                                       default=None),
-        "tolerance_sequential": float(config.solver.tolerance),
+        "tolerance_sequential": float(config.solver.fixed_point_tolerance(config.time)),
         "tolerance_monolithic": float(ref_tol),
         "sequential_status": seq_message,
         "monolithic_status": "completed" if mono_failure is None else f"monolithic step failed at {mono_failure}",

@@ -107,7 +107,7 @@ def case_config(period, setting="small"):
                  "stop_at_edge": True},
         "output": {"every": 1},
         "solver": {"max_iterations": 80, "linear_tolerance": s["linear_tolerance"],
-                   "tolerance": s.get("solver_tolerance", 1e-6)},
+                   "tolerance": s.get("solver_tolerance", 0.0)},
         "wetting": {"enabled": True, "contact_angle": 30.0, "surface_tension": 0.022,
                     "adhesion_energy": s.get("adhesion_energy", ISOTHERM["adhesion_energy"]),
                     "exponents": list(s.get("exponents", ISOTHERM["exponents"])),

@@ -94,7 +94,9 @@ def test_elastomer_stays_in_equilibrium_through_nucleation_and_growth(flat):
 
 
 def test_full_plane_keeps_the_mirror_symmetry_of_a_symmetric_case():
-    model, rows, states = simulate({"domain": {"cells": 32, "symmetry": "none"}, "time": {"end": 0.15}})
+    # the fixed point to 1e-6: the mirror error is the fixed point's (4.7e-6 at its default 1e-4)
+    model, rows, states = simulate({"domain": {"cells": 32, "symmetry": "none"}, "time": {"end": 0.15},
+                                    "solver": {"tolerance": 1e-6}})
     assert rows[-1]["A_dry"] > 0, "no dry spot: the test would not see the dewetting phase"
     h = states[-1].h
     for mirrored in (h[::-1, :], h[:, ::-1], h.T):
