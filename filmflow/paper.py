@@ -1,17 +1,18 @@
 """The paper's dewetting cases (Langmuir 2020, Figs 5, 7, 8): their configurations and running them.
 
 Every case is the paper's material and array (E = 1.365 MPa, nu = 0.499, eta = 0.2646 Pa s,
-h_p = 1 um, r_p = 3.5 um, W = 2.95 mJ/m^2 from theta = 30 deg, a chemical defect of
-theta_d = 90 deg, radius 5 um, at the origin) at the paper's contact pressure p0 = 145 kPa (a/R = 0.125),
-for the periods :data:`PERIODS` (inf = flat). Two settings, both resolved (the paper's pillar
-edge s_p = 2.5 um over 4 cells of dx = 0.625 um, h* = 50 nm: the contact-line zone
-E* h*^2 / W = 1.54 um spans 2.5 cells), quarter domain:
+h_p = 1 um, r_p = 3.5 um, a chemical defect of theta_d = 90 deg, radius 5 um, at the origin) at
+the paper's contact pressure p0 = 145 kPa (a/R = 0.125), for the periods :data:`PERIODS`
+(inf = flat), with the wetting energetics of :data:`ISOTHERM` (W = 2.95 mJ/m^2 from
+theta = 30 deg, exponents (4, 3), h* = 50 nm: chosen by the criteria of docs/calibration.md).
+Three settings, all resolved (the paper's pillar edge s_p = 2.5 um over 4 cells of
+dx = 0.625 um; the contact-line zone E* h*^2 / W = 1.54 um over 2.5 cells), quarter domain:
 
 - ``small``: a contact radius a = 40 um (R = 0.32 mm), 100^2 to 160^2 cells on the quarter:
-  minutes per case. The dry spot grows in its first unit cell, then joins the contact's rim,
-  which drains dry by itself (at r_cl_axis = 7-22 um).
-- ``full``: the paper's a = 250 um (R = 2 mm, F = 18.9 mN): 410k cells on the quarter, hours
-  per case. The dimple's rim dries before the spot has grown (docs/benchmarks.md section 4).
+  minutes per case.
+- ``medium``: a = 80 um (R = 0.64 mm), 205^2 cells on the quarter: 10-20 minutes per case.
+- ``full``: the paper's a = 250 um (R = 2 mm, F = 18.9 mN): 410k cells on the quarter, about
+  an hour per case on one core.
 
 (The coarse ``quick`` setting of earlier versions widened the pillar edge to 6.7 um and put 0.9
 cells across the contact-line zone; it is retired.)
@@ -41,8 +42,10 @@ CONTACT_OVER_RADIUS = 0.125
 
 # The wetting energetics of every setting: spreading energy W (J/m^2; 0 = gamma_L (1 - cos 30 deg)),
 # the exponents (n, m) of Pi and the precursor h* (m). The paper does not give them; they are
-# chosen by the criteria of docs/calibration.md.
-ISOTHERM = {"adhesion_energy": 0.0, "exponents": (3.0, 2.0), "precursor": 50e-9}
+# chosen by the criteria of docs/calibration.md (with the former (3, 2) the spot at a = 250 um did
+# not outgrow the defect: its largest attraction, 0.30 W/h*, cannot pull the elastomer into a film
+# thicker than the spinodal from a 5 um spot; (4, 3) has 0.63 W/h*).
+ISOTHERM = {"adhesion_energy": 0.0, "exponents": (4.0, 3.0), "precursor": 50e-9}
 
 SETTINGS = {
     # contact radius a (m), pillar edge s_p (m), cell size (m), precursor h* (m), end time (s),

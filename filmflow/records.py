@@ -12,7 +12,8 @@ same layout (``config.toml``, ``summary.json``, ``run.nc``), so that every reade
   ``coarsen x coarsen`` cells (``w`` and ``q`` are not kept: NaN);
 - the topography on the same coarse grid.
 
-The record's ``summary.json`` is the run's, with ``record`` saying what was reduced and how.
+The record's ``summary.json`` is the run's, with ``record`` saying what was reduced and how (a run
+still going or killed has none: its record's summary says so, with t_nuc from its rows).
 """
 
 import json
@@ -57,11 +58,17 @@ def reduce_run(run_dir, out_dir, levels=(20, 40, 60, 80, 100), coarsen=2, pillar
     run_dir, out_dir = pathlib.Path(run_dir), pathlib.Path(out_dir)
     if not isinstance(coarsen, int) or coarsen < 1:
         raise ValueError(f"coarsen must be an integer >= 1, got {coarsen!r}")
-    summary = json.loads((run_dir / "summary.json").read_text())
     config = Config.from_toml(run_dir / "config.toml")
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+    except FileNotFoundError:  # a run still going, or killed: what its rows say
+        summary = {"status": "running or killed (no summary.json)"}
     h_p = config.substrate.pillar_height if pillar_height is None else pillar_height
     ds = open_run(run_dir, lazy=True)
     try:
+        if "t_nuc" not in summary:
+            dry = np.flatnonzero(ds["A_dry"].values > 0)
+            summary["t_nuc"] = float(ds["time"].values[dry[0]]) if dry.size else None
         keep = _pick(ds, summary, levels, h_p)
         n = ds.sizes["time"]
         coarse = ds[["topography", *RECORD_FIELDS]].isel(time=keep)

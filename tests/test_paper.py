@@ -88,8 +88,10 @@ def test_dry_spot_runs_ahead_along_the_axes_of_an_array_and_stays_round_on_a_fla
     the pillars, and lags on the diagonal, towards the first pillar; the same contact on a flat
     substrate stays round.
 
-    Measured (commit 58eba74, 290 s and 121 s beside other jobs): r_cl_axis / r_cl_diagonal =
-    1.28, 1.44, 1.70 at r_cl_axis = 10, 12, 15 um on the array, 1.00 on the flat substrate.
+    Measured with the former isotherm (3, 2) (commit 58eba74, 290 s and 121 s beside other
+    jobs): r_cl_axis / r_cl_diagonal = 1.28, 1.44, 1.70 at r_cl_axis = 10, 12, 15 um on the array,
+    1.00 on the flat substrate. With the chosen (4, 3) it passes (257 s beside a paper-scale run);
+    its ratios were not recorded.
     Not tested: the diamond of the paper's Fig. 5 beyond the first unit cell (the spot joins
     the contact's dried rim at r_cl_axis = 22 um on the array, 20 um on flat)."""
     import concurrent.futures
