@@ -95,10 +95,14 @@ class AxisymmetricFilm:
     """The coupled film and elastomer on rings (see the module docstring); SI parameters as
     filmflow.coupling.CoupledFilm. ``disjoining``: a DisjoiningPressure on the rings or None.
     ``tolerance``: Newton stops when the RMS of ``dh / h`` and of ``R dt / h`` and the load
-    error are below it; ``max_iterations`` per step."""
+    error are below it; ``max_iterations`` per step; ``start`` "hertz" or "undeformed" with
+    ``initial_gap`` (m), as ``time.start``; ``dry_threshold`` (m) the thickness below which a
+    ring counts as dry (filmflow.diagnostics.dry_threshold; 0: never). ``config`` is set by
+    :meth:`from_config` (the driver reads ``time`` and ``output`` from it)."""
 
     def __init__(self, grid, young, poisson, sphere_radius, viscosity, force, disjoining=None,
-                 surface_velocity=True, tolerance=1e-6, max_iterations=30):
+                 surface_velocity=True, tolerance=1e-6, max_iterations=30, start="hertz", initial_gap=0.3e-6,
+                 dry_threshold=0.0):
         self.grid = grid
         self.elastic = AxisymmetricHalfSpace(grid.rings, grid.radius, young, poisson)
         self.contact_modulus = self.elastic.contact_modulus
@@ -115,7 +119,10 @@ class AxisymmetricFilm:
         self._radial_h = self.elastic.radial @ self.K
         self._radial_apex = self.elastic.radial @ self.k_apex
         self.config = None
-        self._dry = 0.0
+        if start not in ("hertz", "undeformed"):
+            raise ValueError(f"start must be 'hertz' or 'undeformed', got {start!r}")
+        self._start = (start, float(initial_gap))
+        self._dry = float(dry_threshold)
         # FiPy's own div(M(h_face) grad p), p = 0 on the open edge: what the matrices reproduce
         self._p = fipy.CellVariable(mesh=grid.mesh)
         self._p.constrain(0.0, grid.open_faces)
@@ -148,10 +155,9 @@ class AxisymmetricFilm:
             disjoining = DisjoiningPressure(energy, w.precursor, float(n), float(m))
         model = cls(grid, e.young, e.poisson, e.radius, config.liquid.viscosity, config.load.force, disjoining,
                     tolerance=config.solver.fixed_point_tolerance(config.time),
-                    max_iterations=config.solver.max_iterations)
+                    max_iterations=config.solver.max_iterations, start=config.time.start,
+                    initial_gap=config.time.initial_gap, dry_threshold=dry_threshold(config))
         model.config = config
-        model._dry = dry_threshold(config)
-        model._start = (config.time.start, config.time.initial_gap)
         return model
 
     # ---------------------------------------------------------------- physics
