@@ -277,7 +277,8 @@ def plot_map(rows, path):
         ax.set_xticks(range(len(energies)), [f"{e * 1e3:.3g}" for e in energies])
         ax.set_yticks(range(len(precursors)), [f"{h * 1e9:.0f}" for h in precursors])
         ax.set_xlabel("W (mJ/m$^2$)")
-        ax.set_ylabel("h* (nm)")
+        if i == 0:
+            ax.set_ylabel("h* (nm)")
         ax.set_title(f"exponents (n, m) = ({n:g}, {m:g})")
     sm = cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, ax=fig.axes, label="r_own / a: the spot's own growth", shrink=0.85)
