@@ -4,7 +4,6 @@ Hertz displacements, FiPy's own finite-volume divergence, finite differences of 
 volume balance, the Hertz limit of a draining soft contact. Its agreement with the plane code is
 in test_dewetting.py (the same flat dewetting case, two methods)."""
 
-import warnings
 
 import numpy as np
 import pytest
@@ -152,8 +151,6 @@ def test_axisymmetric_configs_are_checked():
 
 
 def test_an_underresolved_contact_line_is_said():
-    with pytest.warns(UserWarning, match="contact-line zone"):
-        model_for(dewetting_config(cells=64))
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        model_for(dewetting_config(cells=160))
+    # the rings take the plane grid's dx, so the plane code's resolution check applies as it is
+    assert any("contact-line zone" in m for m in dewetting_config(cells=64).warnings())
+    assert dewetting_config(cells=160).warnings() == []
