@@ -33,8 +33,8 @@ PERIODS = (15e-6, 20e-6, 22e-6, 25e-6, 50e-6, 100e-6, math.inf)
 FIGURE_PERIODS = {5: PERIODS[:-1], 7: PERIODS, 8: PERIODS[:-1]}
 """The cases each figure needs."""
 
-# Fig. 5's moments r_cl_axis / h_p: the paper's, and smaller ones for the small contact
-# (a = 40 um: the rim of the contact dries and the spot joins it at r_cl_axis = 7-22 um)
+# Fig. 5's moments r_cl_axis / h_p: the paper's, and smaller ones for the smaller contacts
+# (a = 40 um: with the former isotherm the spot joined the contact's dried rim at r_cl_axis = 7-22 um)
 FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "medium": (10, 20, 30, 40, 60), "small": (6, 8, 10, 15, 20)}
 
 # a/R of the paper (a = 250 um, R = 2 mm): keeps p0 = 2 E* a / (pi R) = 145 kPa at any a
@@ -48,7 +48,8 @@ CONTACT_OVER_RADIUS = 0.125
 ISOTHERM = {"adhesion_energy": 0.0, "exponents": (4.0, 3.0), "precursor": 50e-9}
 
 SETTINGS = {
-    # contact radius a (m), pillar edge s_p (m), cell size (m), precursor h* (m), end time (s),
+    # contact radius a (m), pillar edge s_p (m), cell size (m), end time (s) (a dict setting may
+    # also give adhesion_energy, exponents and precursor in place of ISOTHERM's),
     # largest step (s; at 0.05 the full d_p = 25 um case sat at the cap from t = 0.48 s with a
     # local error of 2.5e-5 against the tolerance 1e-3; at 1.0 the error control set 0.1-0.2 s
     # steps until nucleation at 2.03 s and 0.01-0.7 s after it; the small cases never reach the
