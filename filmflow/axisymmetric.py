@@ -34,7 +34,7 @@ from elastic import reference as ref
 from elastic.axisymmetric import AxisymmetricHalfSpace
 
 from .diagnostics import COLUMNS, contact_radius, dry_threshold
-from .equations import mobility
+from .equations import mobility, mobility_derivative
 from .state import FilmState, StepResult
 from .wetting import DisjoiningPressure, defect_field
 
@@ -238,7 +238,7 @@ class AxisymmetricFilm:
         p = q - pi
         r = (h - base.h) / dt - self.pressure_divergence(h, p)
         edge = 2 * np.pi * self.grid.radius
-        out = -edge * mobility(h[-1], self.viscosity) * (0.0 - p[-1]) * 2.0 / self.grid.dr
+        out = -edge * mobility(h[-1], self.viscosity) * (self.Gr @ p)[-1]  # the open face's flux
         if self.surface_velocity:
             v = self._radial_velocity(q, base.q, dt)
             hv = 0.5 * (self.P @ h) * (self.P @ v)
@@ -253,7 +253,7 @@ class AxisymmetricFilm:
         pi, dpi = self.disjoining_pressure(h)
         p = q - pi
         hf = self.P @ h
-        Mf, dMf = mobility(hf, self.viscosity), 3 * hf**2 / (12 * self.viscosity)
+        Mf, dMf = mobility(hf, self.viscosity), mobility_derivative(hf, self.viscosity)
         grad_p = self.Gr @ p
         flux_op = self.Dv @ scipy.sparse.diags_array(Mf) @ self.Gr  # div(M grad .), tridiagonal
         J = np.zeros((n + 1, n + 1))
@@ -295,8 +295,8 @@ class AxisymmetricFilm:
         history = []
         for it in range(1, self.max_iterations + 1):
             J = self.jacobian(h, apex, base, dt)
-            # rows of the film equation in units of dh/h, the apex column in units of h*:
-            # the scaling only conditions the LU (the Newton update is the same)
+            # the film rows in units of dh/h (the load row is already relative): the scaling
+            # only conditions the LU, the Newton update is the same
             rs = dt / h
             Js = J * np.concatenate([rs, [1.0]])[:, None]
             try:

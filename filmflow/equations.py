@@ -36,6 +36,11 @@ def mobility(h, viscosity):
     return h**3 / (12.0 * viscosity)
 
 
+def mobility_derivative(h, viscosity):
+    """``dM/dh = 3 h^2 / (12 eta)`` (m^2 / (Pa s))."""
+    return 3.0 * h**2 / (12.0 * viscosity)
+
+
 class FilmEquations:
     """Residual, elastic response and local linearisation of the coupled step.
 
@@ -273,7 +278,7 @@ class FilmEquations:
         out made longer steps diverge. The pressure the velocity is taken from is set by
         set_pressure. dh, c, rhs: CellVariables; inv_dt a Variable."""
         M = self.face_mobility
-        velocity = -(3.0 * self._h.faceValue**2 / (12.0 * self.viscosity)) * self._p.faceGrad
+        velocity = -mobility_derivative(self._h.faceValue, self.viscosity) * self._p.faceGrad
         return (fipy.ImplicitSourceTerm(coeff=inv_dt, var=dh)
                 == fipy.DiffusionTerm(coeff=M * c.faceValue, var=dh)
                 - fipy.DiffusionTerm(coeff=(M, b), var=dh)

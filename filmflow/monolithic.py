@@ -40,6 +40,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
+from .equations import mobility_derivative
 from .state import FilmState, StepResult
 
 
@@ -74,7 +75,7 @@ class MonolithicFilm:
             self._dhv = fipy.CellVariable(mesh=mesh)
             self._pv = fipy.CellVariable(mesh=mesh)
             self._pv.constrain(0.0, g.open_faces)
-            dmob = 3.0 * self._hv.faceValue**2 * self._dhv.faceValue / (12.0 * model.viscosity)
+            dmob = mobility_derivative(self._hv.faceValue, model.viscosity) * self._dhv.faceValue
             self._dmob_div = (dmob * self._pv.faceGrad).divergence
             self.equations = model.equations
             self._increment = model.scheme
