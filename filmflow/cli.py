@@ -243,8 +243,8 @@ def _parser():
 
     p = sub.add_parser("demo", help="a built-in case with figures: squeeze-out (default) or dewetting")
     p.add_argument("--case", choices=("squeeze", "dewetting"), default="squeeze",
-                   help="squeeze: squeeze-out onto a pillar array (a minute); dewetting: a dry spot growing "
-                        "on a pillar array (under 2 minutes)")
+                   help="squeeze: squeeze-out onto a pillar array (about 15 s); dewetting: a dry spot growing "
+                        "on a pillar array (under a minute)")
     p.add_argument("--out", help="output directory")
     p.add_argument("--print-config", action="store_true", help="print the demo configuration and exit")
     p.set_defaults(func=_demo)

@@ -4,10 +4,9 @@
     result = filmflow.run(filmflow.demos.dewetting(), out="dewetting")
 
 - :func:`squeeze`: squeeze-out from a Hertz start onto a pillar array, fully wetting (no dry
-  spot), a minute on 2 cores.
+  spot), 17 steps to 3 ms, about 15 s.
 - :func:`dewetting`: a dry spot nucleating at a chemical defect and growing on a pillar array
-  until it reaches the contact-spot edge, resolved (no ResolutionWarning), under 2 minutes on
-  2 cores.
+  until it reaches the contact-spot edge, resolved (no ResolutionWarning), under a minute.
 """
 
 from .config import demo_config
@@ -33,8 +32,8 @@ def dewetting():
     """Dewetting on a pillar array (d_p = 15 um, r_p = 3.5 um, h_p = 1 um) under a soft sphere
     at p0 = 145 kPa (a = 25 um, R = 0.2 mm), theta = 30 deg with a 5 um defect of 90 deg at
     the origin; stops when the dry spot reaches the contact-spot edge, a snapshot every step.
-    Measured (shared 2-core machine, load ~8): nucleation at t = 0.042 s, the edge at 0.39 s,
-    114 steps (15 rejected), 65 s wall."""
+    Measured on 2 cores: nucleation at t = 0.036 s, the edge at 0.22 s, 96 steps (18 rejected),
+    48 s wall with the figures."""
     return case_config(DEWETTING_PERIOD, DEWETTING_SETTINGS)
 
 
