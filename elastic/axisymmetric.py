@@ -20,7 +20,7 @@ direction; u_r negative = towards the axis. Dense matrices: meant for a few thou
 import numpy as np
 import scipy.linalg
 
-from . import _checks
+from . import validation
 from .operators import contact_modulus
 from .reference import boussinesq_disc_displacement, boussinesq_disc_radial_displacement
 
@@ -37,9 +37,9 @@ class AxisymmetricHalfSpace:
         if not (isinstance(cells, (int, np.integer)) and cells >= 2):
             raise ValueError(f"cells must be an integer >= 2, got {cells!r}")
         self.cells = int(cells)
-        self.radius = _checks.positive("radius", radius)
-        self.young = _checks.positive("young", young)
-        self.poisson = _checks.poisson_ratio(poisson)
+        self.radius = validation.positive("radius", radius)
+        self.young = validation.positive("young", young)
+        self.poisson = validation.poisson_ratio(poisson)
         self.contact_modulus = contact_modulus(self.young, self.poisson)
         self.dr = self.radius / self.cells
         self.edges = self.dr * np.arange(self.cells + 1)
@@ -59,7 +59,7 @@ class AxisymmetricHalfSpace:
         return outer - inner
 
     def _field(self, name, a):
-        return _checks.field(name, a, (self.cells,))
+        return validation.field(name, a, (self.cells,))
 
     def displacement(self, q):
         """Normal surface displacement w (m) under the ring tractions q (Pa)."""

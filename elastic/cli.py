@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from . import _checks, reference, unitcell
+from . import reference, unitcell, validation
 from .operators import FreeHalfSpace
 
 
@@ -28,11 +28,11 @@ def _check_demo(args):
         raise ValueError(f"--cells must be an even integer in [{lo}, {hi}] (the contact diameter spans "
                          f"cells/2), got {args.cells}")
     for option, value in (("--width", args.width), ("--young", args.young), ("--sphere-radius", args.sphere_radius)):
-        _checks.positive(option, value)
+        validation.positive(option, value)
     if not -1 < args.poisson <= 0.5:
         raise ValueError(f"--poisson must lie in (-1, 0.5], got {args.poisson!r}")
     if args.out:
-        _checks.output_dir("--out", args.out)
+        validation.output_dir("--out", args.out)
 
 
 def _demo(args):
@@ -172,7 +172,7 @@ def _figures(args):
     """Paper Figs 9 and 10 as PNGs in ``args.out``."""
     from matplotlib.figure import Figure  # no pyplot, no backend switch
 
-    out = _checks.output_dir("--out", args.out)
+    out = validation.output_dir("--out", args.out)
     out.mkdir(parents=True, exist_ok=True)
     um = 1e6
     pressure = 1e5

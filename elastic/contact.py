@@ -25,7 +25,7 @@ import math
 import numpy as np
 import scipy.optimize
 
-from . import _checks
+from . import validation
 
 
 @dataclasses.dataclass
@@ -51,7 +51,7 @@ def _contact_law(law, stiffness):
         raise ValueError(f"contact law must be 'hard' or 'penalty', got {law!r}")
     if law == "hard":
         return None
-    return _checks.positive("stiffness", stiffness)
+    return validation.positive("stiffness", stiffness)
 
 
 def solve_contact(op, gap0, mean_pressure, law="hard", stiffness=1e17, rtol=1e-6, maxiter=2000,
@@ -70,9 +70,9 @@ def solve_contact(op, gap0, mean_pressure, law="hard", stiffness=1e17, rtol=1e-6
         raise ValueError(f"gap0 must have the grid shape {tuple(op.shape)}, got {gap0.shape}")
     if np.isnan(gap0).any() or (gap0 == -np.inf).any():
         raise ValueError("gap0 contains NaN or -inf values")
-    p_mean = _checks.positive("mean_pressure", mean_pressure)
+    p_mean = validation.positive("mean_pressure", mean_pressure)
     c_f = _contact_law(law, stiffness)
-    rtol = _checks.positive("rtol", rtol)
+    rtol = validation.positive("rtol", rtol)
     if int(maxiter) != maxiter or maxiter < 1:
         raise ValueError(f"maxiter must be an integer >= 1, got {maxiter!r}")
     admissible = np.isfinite(gap0)
@@ -87,7 +87,7 @@ def solve_contact(op, gap0, mean_pressure, law="hard", stiffness=1e17, rtol=1e-6
     if initial is None:
         q = np.where(admissible, 1.0, 0.0)
     else:
-        q = np.where(admissible, np.clip(_checks.field("initial", initial, op.shape), 0, None), 0.0)
+        q = np.where(admissible, np.clip(validation.field("initial", initial, op.shape), 0, None), 0.0)
         if q.sum() <= 0:
             q = np.where(admissible, 1.0, 0.0)
     q *= p_mean / q.mean()

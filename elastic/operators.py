@@ -18,7 +18,7 @@ import numpy as np
 import scipy.fft
 import scipy.sparse.linalg
 
-from . import _checks
+from . import validation
 
 
 def contact_modulus(young, poisson):
@@ -30,17 +30,17 @@ class _SurfaceOperator:
     """Grid, material and validation common to all operators."""
 
     def __init__(self, shape, lengths, young, poisson, workers=None):
-        self.shape = _checks.grid_shape(shape)
-        self.lengths = _checks.grid_lengths(lengths)
-        self.young = _checks.positive("young", young)
-        self.poisson = _checks.poisson_ratio(poisson)
+        self.shape = validation.grid_shape(shape)
+        self.lengths = validation.grid_lengths(lengths)
+        self.young = validation.positive("young", young)
+        self.poisson = validation.poisson_ratio(poisson)
         self.contact_modulus = contact_modulus(self.young, self.poisson)
         self.spacing = (self.lengths[0] / self.shape[0], self.lengths[1] / self.shape[1])
         self.cell_area = self.spacing[0] * self.spacing[1]
         self.workers = workers
 
     def _field(self, name, array):
-        return _checks.field(name, array, self.shape)
+        return validation.field(name, array, self.shape)
 
     def _rfft(self, a, s=None):
         return scipy.fft.rfft2(a, s=s, workers=self.workers)
@@ -163,7 +163,7 @@ class BondedLayer(_PeriodicOperator):
 
     def __init__(self, shape, lengths, young, poisson, thickness, workers=None):
         super().__init__(shape, lengths, young, poisson, workers)
-        self.thickness = _checks.positive("thickness", thickness)
+        self.thickness = validation.positive("thickness", thickness)
         self.kx, self.ky, self.k = self.wavevectors()
         nu, H = self.poisson, self.thickness
         s = _layer_shape_factor(self.k * H, nu)

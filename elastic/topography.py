@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from . import _checks
+from . import validation
 
 
 def smoothed_heaviside(s):
@@ -28,10 +28,10 @@ def pillar_profile(r, radius, height, edge_width):
 
 def check_pillars(period, radius, height, edge_width):
     """Validate pillar parameters (m); ``period`` may be inf (flat substrate)."""
-    period = _checks.positive("period", period) if period != math.inf else math.inf
-    radius = _checks.positive("radius", radius)
+    period = validation.positive("period", period) if period != math.inf else math.inf
+    radius = validation.positive("radius", radius)
     if height != math.inf:
-        height = _checks.positive("height", height)
+        height = validation.positive("height", height)
     edge_width = float(edge_width)
     if not (edge_width >= 0 and math.isfinite(edge_width)):
         raise ValueError(f"edge_width must be finite and >= 0, got {edge_width!r}")

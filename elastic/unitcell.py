@@ -22,7 +22,7 @@ import math
 import numpy as np
 import scipy.optimize
 
-from . import _checks
+from . import validation
 from .contact import solve_contact
 from .operators import BondedLayer, PeriodicHalfSpace
 from .topography import check_pillars, periodic_cell
@@ -150,7 +150,7 @@ def solve_unitcell(*, period, pressure, radius=PAPER["radius"], height=PAPER["he
     period, radius, height, edge_width = check_pillars(period, radius, height, edge_width)
     if period == math.inf:
         raise ValueError("period must be finite for a unit cell, got inf")
-    pressure = _checks.positive("pressure", pressure)
+    pressure = validation.positive("pressure", pressure)
     if contact not in ("hard", "penalty"):
         raise ValueError(f"contact must be 'hard' or 'penalty', got {contact!r}")
     if cells is None:
@@ -243,7 +243,7 @@ def critical_forces(*, period, radius=PAPER["radius"], height=PAPER["height"], y
     if height == math.inf:
         raise ValueError("height must be finite for critical forces (with height=inf the base plane "
                          "is never reached)")
-    rtol = _checks.positive("rtol", rtol)
+    rtol = validation.positive("rtol", rtol)
     kw = dict(period=period, radius=radius, height=height, young=young, poisson=poisson, contact=contact,
               stiffness=stiffness, thickness=thickness, cells=cells, edge_width=edge_width)
     state = {"initial": None, "solves": 0}

@@ -10,22 +10,17 @@ Only the light modules are imported here; ``filmflow.driver`` and the FiPy numer
 imported when a run starts.
 """
 
-from importlib import metadata as _metadata
-
-try:
-    __version__ = _metadata.version("filmflow")
-except _metadata.PackageNotFoundError:  # a source tree that was not installed
-    __version__ = "0+unknown"
-
 from . import demos
+from ._version import __version__
 from .api import RunResult, open_run, run
-from .config import Config, demo_config, load_config
+from .config import Config, ResolutionWarning, demo_config, load_config
 from .io import snapshots, unfold
 from .state import FilmState, StepResult
 
 __all__ = [
     "Config",
     "FilmState",
+    "ResolutionWarning",
     "RunResult",
     "StepResult",
     "__version__",

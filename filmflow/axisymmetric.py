@@ -23,6 +23,7 @@ energetics at the paper's scale (docs/calibration.md).
 """
 
 import math
+import warnings
 
 import fipy
 import numpy as np
@@ -33,6 +34,7 @@ from threadpoolctl import threadpool_limits
 from elastic import reference as ref
 from elastic.axisymmetric import AxisymmetricHalfSpace
 
+from .config import ResolutionWarning
 from .diagnostics import COLUMNS, contact_radius, dry_threshold
 from .equations import mobility, mobility_derivative
 from .state import FilmState, StepResult
@@ -136,10 +138,6 @@ class AxisymmetricFilm:
         if config.domain.symmetry != "axisymmetric":
             raise ValueError(f"AxisymmetricFilm needs domain.symmetry = 'axisymmetric', got "
                              f"{config.domain.symmetry!r}")
-        import warnings
-
-        from .coupling import ResolutionWarning
-
         for message in config.warnings():
             warnings.warn(message, ResolutionWarning, stacklevel=2)
         e, d = config.elastomer, config.domain

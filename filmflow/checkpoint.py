@@ -26,6 +26,7 @@ import zipfile
 
 import numpy as np
 
+from ._version import version
 from .diagnostics import COLUMNS
 from .state import FIELDS
 
@@ -137,7 +138,6 @@ def load_matching(path, config):
     """:func:`load`, then refuse a checkpoint written by another filmflow version or for a
     configuration other than ``config`` (the message names the differing keys)."""
     from .config import Config
-    from .io import version
 
     checkpoint = load(path)
     if checkpoint["version"] != version():

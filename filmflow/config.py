@@ -45,6 +45,13 @@ CELLS_PER_PROCESS_ZONE = 2.0
 NONLINEAR_OVER_LOCAL_ERROR = 0.1
 
 
+class ResolutionWarning(UserWarning):
+    """A configuration the grid resolves poorly (the messages of :meth:`Config.warnings`, and
+    the rigid sphere's contact zone). Defined here, the lowest layer, so that the model
+    modules that warn (coupling, fixedpoint, axisymmetric) import it without importing each
+    other; re-exported as ``filmflow.ResolutionWarning`` and ``filmflow.coupling.ResolutionWarning``."""
+
+
 def _param(default, unit, doc, *, low=None, high=None, low_open=True, high_open=False,
            allow_inf=False, choices=None, even=False):
     """A config key: default, unit and meaning (written as the TOML comment), allowed range.

@@ -23,14 +23,11 @@ from threadpoolctl import threadpool_limits
 
 from elastic import topography as topo
 
+from .config import ResolutionWarning  # re-exported: tests and users import it from here
 from .equations import FilmEquations
 from .fixedpoint import FixedPoint, RigidSecant
 from .grid import FilmGrid
 from .wetting import DisjoiningPressure, adhesion_from_config
-
-
-class ResolutionWarning(UserWarning):
-    """A configuration the grid resolves poorly (see filmflow.config.Config.warnings)."""
 
 
 class CoupledFilm:

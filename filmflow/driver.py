@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._version import version
 from .diagnostics import dewetting_summary, edge_time, model_diagnostics
 from .io import deferred_signals, kept_interrupts
 from .stepcontrol import StepController
@@ -172,13 +173,11 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
     def save_checkpoint():
         if writer is None or not hasattr(writer, "write_checkpoint"):
             return
-        from . import __version__
-
         writer.write_checkpoint({
             "state": summary.final_state, "controller": control.state_dict(),
             "driver": {"dt": dt, "retries": retries}, "steps": summary.steps, "rejected": summary.rejected,
             "iterations": summary.iterations, "outflow": outflow, "rows": summary.rows,
-            "snapshots": summary.snapshots, "config": cfg, "version": __version__,
+            "snapshots": summary.snapshots, "config": cfg, "version": version(),
             "rejections": summary.rejections, "wall_time": wall_before + _time.perf_counter() - t_wall})
 
     def snapshot(state, index):

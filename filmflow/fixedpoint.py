@@ -52,6 +52,7 @@ import numpy as np
 import fipy
 
 from .amg import AssembledSolver, LinearSolveError
+from .config import ResolutionWarning
 from .state import StepResult
 
 
@@ -508,8 +509,6 @@ class RigidSecant:
         e = self.equations
         zone = math.sqrt(2 * e.sphere_radius * max(apex - self.ceiling, 0.0))
         if not self._warned and zone < self.min_cells * e.grid.dx:
-            from .coupling import ResolutionWarning
-
             self._warned = True
             warnings.warn(f"the rigid sphere's contact zone sqrt(2 R D) = {zone:.3g} m spans fewer than "
                           f"{self.min_cells} cells (dx = {e.grid.dx:.3g} m): the squeeze is under-resolved",

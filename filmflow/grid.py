@@ -12,12 +12,12 @@ Arrays use axis 0 = x (``a[i, j]`` at ``(x[i], y[j])``); FiPy numbers cells x-fa
 import numpy as np
 import fipy
 
-from elastic import _checks
+from elastic import validation
 
 
 class FilmGrid:
     def __init__(self, half_width, cells, symmetry="none"):
-        self.half_width = _checks.positive("domain.half_width", half_width)
+        self.half_width = validation.positive("domain.half_width", half_width)
         if int(cells) != cells or cells < 4 or cells % 2:
             raise ValueError(f"domain.cells must be an even integer >= 4, got {cells!r}")
         if symmetry not in ("none", "quarter"):

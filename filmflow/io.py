@@ -34,6 +34,7 @@ import time
 
 import numpy as np
 
+from ._version import version  # re-exported: filmflow.io.version
 from .diagnostics import COLUMNS, LONG_NAMES, UNITS
 
 DATASET = "run.nc"
@@ -45,13 +46,6 @@ FIELDS = {
     "w": ("m", "normal elastomer displacement (positive away from the substrate)"),
     "q": ("Pa", "normal traction on the elastomer, p_f + Pi(h)"),
 }
-
-
-def version():
-    """The installed filmflow version (the ``version`` of setup.cfg)."""
-    from . import __version__
-
-    return __version__
 
 
 def check_output_dir(out_dir, overwrite=False):

@@ -21,6 +21,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from ._version import version
 from .config import Config
 from .diagnostics import (
     ANISOTROPY_LEVELS,
@@ -43,11 +44,9 @@ def new_figure(width, height):
 
 def _save(fig, path, tight=True):
     """Write ``fig`` to ``path`` (PNG); returns ``[path]``."""
-    from . import __version__
-
     if tight:
         fig.tight_layout()
-    fig.savefig(path, dpi=110, metadata={"Software": f"filmflow {__version__}"})
+    fig.savefig(path, dpi=110, metadata={"Software": f"filmflow {version()}"})
     return [path]
 
 

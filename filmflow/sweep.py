@@ -30,6 +30,7 @@ import time as _time
 import tomllib
 from dataclasses import dataclass
 
+from ._version import version
 from .config import Config
 from .diagnostics import ANISOTROPY_LEVELS
 
@@ -252,8 +253,6 @@ def table_dataset(sweep, rows):
     ds = xr.Dataset({name: (dims, a, {"units": units[name]}) for name, a in data.items()}, coords=coords)
     for name, a in text.items():
         ds[name] = (dims, a.astype(str))
-    from .io import version
-
     ds.attrs.update(Conventions="CF-1.10", title="filmflow sweep summary", filmflow_version=version(),
                     mode=sweep.mode)
     return ds

@@ -12,14 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from elastic import _checks
+from elastic import validation
 
 
 def spreading_energy(contact_angle, surface_tension):
     """``W = gamma_L (1 - cos theta)`` (J/m^2) for ``contact_angle`` theta in degrees, (0, 180)."""
     if not 0 < contact_angle < 180:
         raise ValueError(f"contact_angle must lie in (0, 180) degrees, got {contact_angle!r}")
-    return _checks.positive("surface_tension", surface_tension) * (1 - math.cos(math.radians(contact_angle)))
+    return validation.positive("surface_tension", surface_tension) * (1 - math.cos(math.radians(contact_angle)))
 
 
 def spinodal_thickness(precursor, n, m):
@@ -47,7 +47,7 @@ class DisjoiningPressure:
             raise ValueError(f"adhesion_energy must be finite and > 0 J/m^2 everywhere, got "
                              f"{bad.ravel()[:1].tolist() if bad.size else 'an empty field'}")
         object.__setattr__(self, "adhesion_energy", float(w) if w.ndim == 0 else w)
-        _checks.positive("precursor", self.precursor)
+        validation.positive("precursor", self.precursor)
         if not self.n > self.m > 1:
             raise ValueError(f"exponents (n, m) = ({self.n!r}, {self.m!r}) not allowed: need n > m > 1")
 

@@ -1,5 +1,6 @@
-"""Input validation shared by the elastic operators: every bad input raises a
-``ValueError`` that names the argument, its value and the allowed range."""
+"""Input validation of the elastic operators, public so that filmflow checks its own inputs
+the same way: every bad input raises a ``ValueError`` that names the argument, its value and
+the allowed range."""
 
 import math
 
