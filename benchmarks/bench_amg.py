@@ -33,7 +33,7 @@ VARIANTS = {
 
 
 def operator(cells, dt=1e-3):
-    model = coupling.build_model(squeeze_config(cells))
+    model = coupling.CoupledFilm.from_config(squeeze_config(cells))
     state = model.initial_state()
     e, scheme = model.equations, model.scheme
     _, dpi = e.disjoining_pressure(state.h)

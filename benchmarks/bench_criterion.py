@@ -24,7 +24,7 @@ from filmflow.stepcontrol import StepController
 
 def trace(phase, cells, steps):
     cfg, t_start = phase_config(phase, cells)
-    model = coupling.build_model(cfg)
+    model = coupling.CoupledFilm.from_config(cfg)
     state = model.initial_state()
     control = StepController(tolerance=cfg.time.tolerance, dt_max=cfg.time.dt_max, order=cfg.time.order)
     state, dt, _ = advance(model, control, state, cfg.time.dt_initial, until=t_start)

@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from filmflow.coupling import build_model
+from filmflow.coupling import CoupledFilm
 from filmflow.driver import run
 from filmflow.paper import case_config, small_flat_case
 
@@ -35,7 +35,7 @@ from filmflow.paper import case_config, small_flat_case
 def convergence(cells_list, times=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)):
     table = {}
     for cells in cells_list:
-        model = build_model(small_flat_case(cells))
+        model = CoupledFilm.from_config(small_flat_case(cells))
         summary = run(model)
         t = np.array([r["time"] for r in summary.rows])
         spot = np.sqrt(np.array([r["A_spot"] for r in summary.rows]))
@@ -54,7 +54,7 @@ def convergence(cells_list, times=(0.1, 0.2, 0.3, 0.4, 0.5, 0.6)):
 def full_step(steps):
     cfg = case_config(25e-6, "full")
     start = time.perf_counter()
-    model = build_model(cfg)
+    model = CoupledFilm.from_config(cfg)
     state = model.initial_state()
     print(f"full d_p = 25 um: {model.grid.shape[0]}^2 cells (quarter), set-up {time.perf_counter() - start:.0f} s")
     dt = cfg.time.dt_initial
@@ -107,7 +107,7 @@ def solver_tolerance(tolerances, periods):
     for period in periods:
         first = None
         for tol in tolerances:
-            summary = run(build_model(case_config(period, dict(SETTINGS["small"], solver_tolerance=tol))))
+            summary = run(CoupledFilm.from_config(case_config(period, dict(SETTINGS["small"], solver_tolerance=tol))))
             d = summary.dewetting
             t = np.array([r["time"] for r in summary.rows])
             spot = np.sqrt(np.array([r["A_spot"] for r in summary.rows]))

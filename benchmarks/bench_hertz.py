@@ -21,7 +21,7 @@ from filmflow.driver import run
 
 def measure(cells, end, order=2):
     cfg = squeeze_config(cells).updated({"time": {"end": end, "order": order}})
-    model = coupling.build_model(cfg)
+    model = coupling.CoupledFilm.from_config(cfg)
     t0 = time.perf_counter()
     summary = run(model)
     wall = time.perf_counter() - t0

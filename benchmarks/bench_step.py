@@ -109,7 +109,7 @@ def set_scheme(scheme, settings):
 def measure(phase, cells, steps, order=2, settings=None, linear_tolerance=None):
     # a cost benchmark: a ResolutionWarning (the dewetting case's contact-line zone) is shown
     cfg, t_start = phase_config(phase, cells, linear_tolerance)
-    model = coupling.build_model(cfg)
+    model = coupling.CoupledFilm.from_config(cfg)
     set_scheme(model.scheme, settings or {})
     state = model.initial_state()
     control = StepController(tolerance=cfg.time.tolerance, dt_max=cfg.time.dt_max, order=order)

@@ -41,16 +41,16 @@ def _as_config(config):
 
 
 def model_for(config):
-    """The model a configuration describes: the plane problem (filmflow.coupling.build_model)
+    """The model a configuration describes: the plane problem (filmflow.coupling.CoupledFilm)
     or, with ``domain.symmetry = "axisymmetric"``, the rings of filmflow.axisymmetric. FiPy is
     imported here, once the input is known good."""
     if config.domain.symmetry == "axisymmetric":
         from .axisymmetric import AxisymmetricFilm
 
         return AxisymmetricFilm.from_config(config)
-    from .coupling import build_model
+    from .coupling import CoupledFilm
 
-    return build_model(config)
+    return CoupledFilm.from_config(config)
 
 
 def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoint_every=None):

@@ -38,8 +38,8 @@ from .diagnostics import model_diagnostics, nucleation_time
 class _Recorder:
     """Wraps a model for :func:`filmflow.driver.run` and keeps every accepted step."""
 
-    def __init__(self, model, counter):
-        self.model, self.counter = model, counter
+    def __init__(self, model):
+        self.model = model
         self.grid, self.topography, self.config = model.grid, model.topography, model.config
         self.steps = []
         self.rejected_wall = 0.0
@@ -49,33 +49,16 @@ class _Recorder:
         return self.initial
 
     def step(self, state, dt, guess=None):
-        before = self.counter[0]
+        before = self.model.linear_iterations
         t0 = _time.perf_counter()
         result = self.model.step(state, dt, guess)
         wall = _time.perf_counter() - t0
         finite = all(np.isfinite(a).all() for a in (result.state.h, result.state.q))
         if result.converged and finite:
-            self.steps.append({"dt": dt, "result": result, "wall": wall, "linear": self.counter[0] - before})
+            self.steps.append({"dt": dt, "result": result, "wall": wall, "linear": self.model.linear_iterations - before})
         else:
             self.rejected_wall += wall
         return result
-
-
-class _LinearCount:
-    """``count[0]``: the FiPy-assembled film solves' GMRES iterations of ``model`` so far."""
-
-    def __init__(self, model):
-        self.scheme = None if model.rigid else model.scheme
-
-    def __getitem__(self, index):
-        if self.scheme is None:
-            return 0
-        return self.scheme.linear_iterations
-
-
-def _count_linear(model):
-    """Count the GMRES iterations of ``model``'s increment solves."""
-    return _LinearCount(model)
 
 
 def check_tolerance(name, value):
@@ -134,7 +117,7 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     ``solver.tolerance`` and ``tolerances``). ``tolerances``: fixed-point tolerances for the
     sweep. ``monolithic_options``: keyword arguments of :class:`MonolithicFilm`.
     """
-    from .coupling import build_model
+    from .coupling import CoupledFilm
     from .driver import RunError, run
     from .monolithic import MonolithicFilm
 
@@ -144,9 +127,8 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     ref_tol = reference_tolerance or min([config.solver.fixed_point_tolerance(config.time)] + tolerances)
 
     # 1. the sequential scheme with its own step control
-    seq_model = build_model(config)
-    counter = _count_linear(seq_model)
-    recorder = _Recorder(seq_model, counter)
+    seq_model = CoupledFilm.from_config(config)
+    recorder = _Recorder(seq_model)
     seq_message = "completed"
     try:
         summary = run(recorder)
@@ -167,7 +149,7 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
         entry["dt"] = dt
 
     # 2. the monolithic reference over the same steps
-    mono = MonolithicFilm(build_model(config), tolerance=ref_tol, **(monolithic_options or {}))
+    mono = MonolithicFilm(CoupledFilm.from_config(config), tolerance=ref_tol, **(monolithic_options or {}))
     mono_steps, mono_failure = _replay(mono, mono.initial_state(), dts, config.time.order,
                                        stats=lambda: mono.last_stats)
     n = len(mono_steps)
@@ -218,14 +200,13 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     # 3. the fixed-point tolerance sweep against the same reference trajectory
     sweep = []
     for tol in tolerances:
-        model = build_model(_with_tolerance(config, tol))
-        count = _count_linear(model)
+        model = CoupledFilm.from_config(_with_tolerance(config, tol))
         steps, failure = _replay(model, model.initial_state(), dts[:n], config.time.order)
         dh, dl = _differences(grid, force, steps, mono_steps)
         sweep.append({"tolerance": tol, "steps": len(steps), "failure": failure,
                           "max_rel_diff_h": max(dh) if dh else None, "max_rel_diff_load": max(dl) if dl else None,
                           "iterations": int(sum(s["result"].iterations for s in steps)),
-                          "linear_iterations": int(count[0]), "wall": float(sum(s["wall"] for s in steps)),
+                          "linear_iterations": int(model.linear_iterations), "wall": float(sum(s["wall"] for s in steps)),
                           # the reference's cost over the same steps (a replay can stop early)
                           "iterations_monolithic": int(sum(s["result"].iterations for s in mono_steps[:len(steps)])),
                           "wall_monolithic": float(sum(s["wall"] for s in mono_steps[:len(steps)]))})

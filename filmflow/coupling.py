@@ -39,13 +39,23 @@ class CoupledFilm:
     the tangential elastomer velocity term), ``tolerance`` (fixed point: RMS over cells of
     ``R dt / h`` and of ``dh / h``), ``max_iterations``, ``anderson_depth``,
     ``linear_tolerance`` (relative, of the film increment's GMRES), ``disjoining`` (a
-    filmflow.wetting.DisjoiningPressure, or None for a fully wetting liquid).
+    filmflow.wetting.DisjoiningPressure, or None for a fully wetting liquid), ``start``
+    "hertz" | "undeformed" with ``initial_gap`` (m), as ``time.start`` (None: "undeformed" for
+    a rigid sphere, else "hertz"; :meth:`initial_state`). ``config`` is set by
+    :meth:`from_config` (the driver reads ``time`` and ``output`` from it).
     ``equations`` (filmflow.equations.FilmEquations) holds the physics, ``scheme`` the solver.
     """
 
     def __init__(self, grid, young, poisson, sphere_radius, viscosity, force, topography=None,
                  operator="free", rigid=False, surface_velocity=True, tolerance=1e-6,
-                 max_iterations=60, anderson_depth=20, linear_tolerance=1e-1, disjoining=None):
+                 max_iterations=60, anderson_depth=20, linear_tolerance=1e-1, disjoining=None, start=None,
+                 initial_gap=0.3e-6):
+        if start is None:
+            start = "undeformed" if rigid else "hertz"
+        if start not in ("hertz", "undeformed"):
+            raise ValueError(f"start must be 'hertz' or 'undeformed', got {start!r}")
+        self._start = (start, float(initial_gap))
+        self.config = None
         self.equations = FilmEquations(grid, young, poisson, sphere_radius, viscosity, force, topography,
                                        operator=operator, rigid=rigid, surface_velocity=surface_velocity,
                                        disjoining=disjoining)
@@ -55,6 +65,41 @@ class CoupledFilm:
             self.scheme = RigidSecant(self.equations, tolerance, max_iterations)
         else:
             self.scheme = FixedPoint(self.equations, tolerance, max_iterations, anderson_depth, linear_tolerance)
+
+    @classmethod
+    def from_config(cls, config):
+        """The coupled model of a resolved :class:`filmflow.config.Config` (the plane problem,
+        ``domain.symmetry`` "none" or "quarter"). The fixed point's tolerance is
+        ``solver.tolerance``, or, when that is 0 (the default), the tenth of ``time.tolerance``
+        it follows (SolverConfig.fixed_point_tolerance); ``model.tolerance`` holds the value
+        used. The configuration's warnings are issued as ResolutionWarning."""
+        e, liq, sub, dom, sol = config.elastomer, config.liquid, config.substrate, config.domain, config.solver
+        if dom.symmetry == "axisymmetric":
+            raise ValueError("domain.symmetry = 'axisymmetric' is the rings' model: "
+                             "filmflow.axisymmetric.AxisymmetricFilm.from_config")
+        grid = FilmGrid(dom.half_width, dom.cells, dom.symmetry)
+        z = None
+        if np.isfinite(sub.period):
+            centres, radii, heights = topo.jittered_square_array(
+                sub.period, sub.rows, sub.pillar_radius, sub.pillar_height, sub.jitter_position,
+                sub.jitter_radius, sub.jitter_height, sub.seed)
+            z = topo.pillar_array(grid.x, grid.y, centres, radii, heights, sub.edge_width)
+        for message in config.warnings():
+            warnings.warn(message, ResolutionWarning, stacklevel=2)
+        disjoining = None
+        if config.wetting.enabled:
+            n, m = config.wetting.exponents
+            energy = adhesion_from_config(grid.X, grid.Y, config.wetting, config.defect, sub.seed)
+            disjoining = DisjoiningPressure(energy, config.wetting.precursor, float(n), float(m))
+        if disjoining is not None and e.rigid:
+            raise ValueError("wetting.enabled = true needs a deformable elastomer (elastomer.rigid = false)")
+        model = cls(grid, e.young, e.poisson, e.radius, liq.viscosity, config.load.force, topography=z,
+                    operator=e.operator, rigid=e.rigid, tolerance=sol.fixed_point_tolerance(config.time),
+                    max_iterations=sol.max_iterations, anderson_depth=sol.anderson_depth,
+                    linear_tolerance=sol.linear_tolerance, disjoining=disjoining, start=config.time.start,
+                    initial_gap=config.time.initial_gap)
+        model.config = config
+        return model
 
     # the equations' attributes, read by the driver, the diagnostics and the tests
     grid = property(lambda self: self.equations.grid)
@@ -71,6 +116,12 @@ class CoupledFilm:
     viscosity = property(lambda self: self.equations.viscosity)
     young = property(lambda self: self.equations.young)
     poisson = property(lambda self: self.equations.poisson)
+
+    @property
+    def linear_iterations(self):
+        """GMRES iterations of the film increment solves since construction (0 for the rigid
+        sphere, whose flow solves are not counted): filmflow.compare reports them."""
+        return 0 if self.rigid else self.scheme.linear_iterations
 
     def elastic_response(self, h):
         """Traction q (Pa), displacement w (m) and apex height D (m) for film thickness h."""
@@ -127,6 +178,12 @@ class CoupledFilm:
         h = film_thickness + float(self.topography.max()) + np.maximum(gap, 0.0) - self.topography
         return self.state_from_thickness(h, 0.0)
 
+    def initial_state(self):
+        """The configured start: ``start = "hertz"`` (:meth:`hertz_state`) or ``"undeformed"``
+        (:meth:`undeformed_state`), of ``initial_gap``."""
+        start, gap = self._start
+        return self.hertz_state(gap) if start == "hertz" else self.undeformed_state(gap)
+
     # ---------------------------------------------------------------- the step
     def step(self, state, dt, guess=None):
         """Solve one backward-Euler problem of ``dt`` (s) from ``state`` (a BDF2 step's base
@@ -140,38 +197,5 @@ class CoupledFilm:
 
 
 def build_model(config):
-    """The coupled model for a resolved :class:`filmflow.config.Config`. The fixed point's
-    tolerance is ``solver.tolerance``, or, when that is 0 (the default), the tenth of
-    ``time.tolerance`` it follows (SolverConfig.fixed_point_tolerance); ``model.tolerance``
-    holds the value used."""
-    e, liq, sub, dom, sol = config.elastomer, config.liquid, config.substrate, config.domain, config.solver
-    grid = FilmGrid(dom.half_width, dom.cells, dom.symmetry)
-    z = None
-    if np.isfinite(sub.period):
-        centres, radii, heights = topo.jittered_square_array(
-            sub.period, sub.rows, sub.pillar_radius, sub.pillar_height, sub.jitter_position,
-            sub.jitter_radius, sub.jitter_height, sub.seed)
-        z = topo.pillar_array(grid.x, grid.y, centres, radii, heights, sub.edge_width)
-    for message in config.warnings():
-        warnings.warn(message, ResolutionWarning, stacklevel=2)
-    disjoining = None
-    if config.wetting.enabled:
-        n, m = config.wetting.exponents
-        energy = adhesion_from_config(grid.X, grid.Y, config.wetting, config.defect, sub.seed)
-        disjoining = DisjoiningPressure(energy, config.wetting.precursor, float(n), float(m))
-    if disjoining is not None and e.rigid:
-        raise ValueError("wetting.enabled = true needs a deformable elastomer (elastomer.rigid = false)")
-    model = CoupledFilm(grid, e.young, e.poisson, e.radius, liq.viscosity, config.load.force, topography=z,
-                        operator=e.operator, rigid=e.rigid, tolerance=sol.fixed_point_tolerance(config.time),
-                        max_iterations=sol.max_iterations, anderson_depth=sol.anderson_depth,
-                        linear_tolerance=sol.linear_tolerance, disjoining=disjoining)
-    model.config = config
-    t = config.time
-
-    def initial_state():
-        if t.start == "hertz":
-            return model.hertz_state(t.initial_gap)
-        return model.undeformed_state(t.initial_gap)
-
-    model.initial_state = initial_state
-    return model
+    """``CoupledFilm.from_config(config)`` (the name scripts and the docs use)."""
+    return CoupledFilm.from_config(config)

@@ -160,7 +160,10 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
     from instead of the initial state (the writer then already holds its rows).
     Returns a RunSummary; raises RunError (carrying the summary) on failure.
     """
-    cfg = model.config
+    cfg = getattr(model, "config", None)
+    if cfg is None:
+        raise ValueError(f"driver.run needs a model with its configuration (model.config, for the end time, "
+                         f"the steps and the output): build it with {type(model).__name__}.from_config(config)")
     T = cfg.time
     control = controller_for(cfg) if control is None else control
     t_wall = _time.perf_counter()

@@ -328,10 +328,10 @@ class MonolithicFilm:
 
 
 def build_monolithic(config, **options):
-    """A :class:`MonolithicFilm` around ``filmflow.coupling.build_model(config)``."""
-    from .coupling import build_model
+    """A :class:`MonolithicFilm` around ``filmflow.coupling.CoupledFilm.from_config(config)``."""
+    from .coupling import CoupledFilm
 
-    return MonolithicFilm(build_model(config), **options)
+    return MonolithicFilm(CoupledFilm.from_config(config), **options)
 
 
 __all__ = ["MonolithicFilm", "build_monolithic"]

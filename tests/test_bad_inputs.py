@@ -200,7 +200,7 @@ def test_compare_refuses_bad_tolerances_before_building_anything(kwargs, words, 
     def no_model(config):
         raise AssertionError("the model was built before the tolerances were checked")
 
-    monkeypatch.setattr(coupling, "build_model", no_model)
+    monkeypatch.setattr(coupling.CoupledFilm, "from_config", staticmethod(no_model))
     with pytest.raises(ValueError) as err:
         compare.compare(Config.from_toml_string(GOOD), tmp_path / "out", **kwargs)
     assert all(w in str(err.value) for w in words), str(err.value)

@@ -132,17 +132,17 @@ def test_solver_tolerance_follows_the_time_tolerance_unless_set():
     # is built with the value it resolves to, and it keeps following time.tolerance through
     # updated() and the TOML round trip; a value set is kept
     from filmflow.config import NONLINEAR_OVER_LOCAL_ERROR
-    from filmflow.coupling import build_model
+    from filmflow.coupling import CoupledFilm
 
     cfg = Config.from_dict({"domain": {"cells": 16}})
     assert cfg.solver.tolerance == 0.0 and NONLINEAR_OVER_LOCAL_ERROR == 0.1
     assert cfg.solver.fixed_point_tolerance(cfg.time) == pytest.approx(1e-4, rel=1e-12)
-    assert build_model(cfg).tolerance == pytest.approx(1e-4, rel=1e-12)
+    assert CoupledFilm.from_config(cfg).tolerance == pytest.approx(1e-4, rel=1e-12)
     loose = cfg.updated({"time": {"tolerance": 1e-2}})
     again = Config.from_toml_string(loose.to_toml())
-    assert again == loose and build_model(again).tolerance == pytest.approx(1e-3, rel=1e-12)
+    assert again == loose and CoupledFilm.from_config(again).tolerance == pytest.approx(1e-3, rel=1e-12)
     fixed = loose.updated({"solver": {"tolerance": 1e-6}})
-    assert Config.from_toml_string(fixed.to_toml()) == fixed and build_model(fixed).tolerance == 1e-6
+    assert Config.from_toml_string(fixed.to_toml()) == fixed and CoupledFilm.from_config(fixed).tolerance == 1e-6
     # the file says what 0 means
     solver = cfg.to_toml().split("\n[solver]\n")[1]
     assert "\ntolerance = 0.0\n" in solver and "0 = follow time.tolerance" in solver

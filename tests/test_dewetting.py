@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from filmflow.coupling import build_model
+from filmflow.coupling import CoupledFilm
 from filmflow.diagnostics import dry_mask, dry_threshold
 from filmflow.driver import run
 from filmflow.paper import small_flat_case
@@ -45,7 +45,7 @@ class MemoryWriter:
 
 def simulate(changes):
     cfg = FLAT.updated({"output": {"every": 1}, **changes})
-    model = build_model(cfg)
+    model = CoupledFilm.from_config(cfg)
     writer = MemoryWriter()
     summary = run(model, writer)
     assert summary.status == "completed", summary.message

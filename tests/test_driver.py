@@ -388,3 +388,37 @@ def test_the_predictive_step_factor_avoids_the_rejections_of_a_growing_error():
     assert rejected0 >= 10 and rejected1 <= rejected0 // 5
     assert steps1 <= 1.1 * steps0 and err1 <= 1.1 * err0
     assert StepController().predictive
+
+
+# the smallest real model of the suite (tests/test_monolithic.py's TINY): 16^2 cells, 3 to 8 steps
+TINY = {
+    "elastomer": {"radius": 0.28e-3}, "load": {"force": 3.7e-4},
+    "domain": {"half_width": 80e-6, "cells": 32, "symmetry": "quarter"},
+    "time": {"end": 3e-4, "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": 1e-4},
+    "solver": {"tolerance": 1e-9, "max_iterations": 200},
+}
+
+
+@pytest.mark.parametrize("start", ["hertz", "undeformed"])
+def test_the_coupled_model_from_its_config_runs_through_the_driver(start):
+    from filmflow.coupling import CoupledFilm
+
+    cfg = Config.from_dict({**TINY, "time": {**TINY["time"], "start": start}})
+    model = CoupledFilm.from_config(cfg)
+    assert model.config is cfg
+    summary = run(model)
+    assert summary.status == "completed" and summary.rows[-1]["time"] == pytest.approx(3e-4, rel=1e-12)
+    assert summary.rows[-1]["load"] == pytest.approx(3.7e-4, rel=1e-8)
+    # the configured start is the model's own
+    expected = model.hertz_state(0.3e-6) if start == "hertz" else model.undeformed_state(0.3e-6)
+    np.testing.assert_array_equal(model.initial_state().h, expected.h)
+
+
+def test_a_model_without_a_configuration_is_refused_with_the_way_to_build_one():
+    from filmflow.coupling import CoupledFilm
+    from filmflow.grid import FilmGrid
+
+    model = CoupledFilm(FilmGrid(80e-6, 32, "quarter"), 1.365e6, 0.499, 0.28e-3, 0.2646, 3.7e-4)
+    assert model.initial_state().time == 0.0  # whole without a config: its start is its own
+    with pytest.raises(ValueError, match=r"CoupledFilm\.from_config"):
+        run(model)

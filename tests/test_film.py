@@ -152,8 +152,8 @@ def test_a_step_is_bitwise_reproducible_between_processes():
         "import hashlib, warnings\n"
         "warnings.simplefilter('ignore')\n"
         "from filmflow.paper import small_flat_case\n"
-        "from filmflow.coupling import build_model\n"
-        "m = build_model(small_flat_case(32))\n"
+        "from filmflow.coupling import CoupledFilm\n"
+        "m = CoupledFilm.from_config(small_flat_case(32))\n"
         "r = m.step(m.initial_state(), 1e-3)\n"
         "print(r.converged, hashlib.sha256(r.state.h.tobytes()).hexdigest())\n")
     outputs = {subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout

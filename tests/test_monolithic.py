@@ -12,7 +12,7 @@ import pytest
 from elastic import reference as ref
 from filmflow.cli import main
 from filmflow.config import Config
-from filmflow.coupling import CoupledFilm, build_model
+from filmflow.coupling import CoupledFilm
 from filmflow.driver import run
 from filmflow.grid import FilmGrid
 from filmflow.monolithic import MonolithicFilm
@@ -160,7 +160,7 @@ TINY = {
 
 
 def test_driver_runs_the_monolithic_solver():
-    mono = MonolithicFilm(build_model(Config.from_dict(TINY)))
+    mono = MonolithicFilm(CoupledFilm.from_config(Config.from_dict(TINY)))
     summary = run(mono)
     assert summary.status == "completed" and summary.steps == 3
     assert summary.rows[-1]["load"] == pytest.approx(3.7e-4, rel=1e-8)

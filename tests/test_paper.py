@@ -69,12 +69,12 @@ SPOT_LEVELS = (10, 12, 15)
 
 
 def _shape(period):
-    from filmflow.coupling import build_model
+    from filmflow.coupling import CoupledFilm
     from filmflow.diagnostics import anisotropy
     from filmflow.driver import run
 
     cfg = paper.case_config(period, "small")
-    summary = run(build_model(cfg))
+    summary = run(CoupledFilm.from_config(cfg))
     assert summary.status == "completed", summary.message
     # None for a level the spot jumped over by merging with the dry rim (diagnostics.merged)
     return anisotropy(summary.rows, cfg.substrate.pillar_height, levels=SPOT_LEVELS)

@@ -80,9 +80,9 @@ def test_demos_are_configs_and_the_dewetting_one_is_resolved():
     assert cfg.hertz_contact_radius > cfg.substrate.period
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        from filmflow.coupling import build_model
+        from filmflow.coupling import CoupledFilm
 
-        build_model(cfg)
+        CoupledFilm.from_config(cfg)
 
 
 def test_resolution_warning_is_shown_not_hidden(tmp_path):

@@ -31,7 +31,7 @@ def centre_film(order, steps, cells=32):
         "time": {"start": "hertz", "initial_gap": 0.3e-6, "dt_initial": dt, "dt_max": dt, "end": END,
                  "order": order},
         "solver": {"tolerance": 1e-9}})
-    s = run(coupling.build_model(cfg), control=StepController(tolerance=0.99, dt_max=dt, order=order))
+    s = run(coupling.CoupledFilm.from_config(cfg), control=StepController(tolerance=0.99, dt_max=dt, order=order))
     assert s.steps == steps and s.rejected == 0
     # liquid is conserved through the multistep formula's bookkeeping of the outflow
     total = np.array([r["volume"] + r["outflow_total"] for r in s.rows])

@@ -67,11 +67,11 @@ def test_bad_parameters(kwargs, match):
 
 def test_config_wires_the_disjoining_pressure_into_the_model():
     from filmflow.config import Config
-    from filmflow.coupling import build_model
+    from filmflow.coupling import CoupledFilm
 
     cfg = Config.from_dict({"wetting": {"enabled": True, "precursor": 20e-9},
                             "domain": {"cells": 16, "symmetry": "quarter"}})
-    model = build_model(cfg)
+    model = CoupledFilm.from_config(cfg)
     assert model.disjoining.adhesion_energy == pytest.approx(cfg.wetting.spreading_energy)
     state = model.initial_state()
     # the traction on the elastomer is the film pressure plus Pi
@@ -80,13 +80,13 @@ def test_config_wires_the_disjoining_pressure_into_the_model():
 
 def test_defect_is_a_disc_of_larger_adhesion_with_a_smooth_edge():
     from filmflow.config import Config
-    from filmflow.coupling import build_model
+    from filmflow.coupling import CoupledFilm
 
     cfg = Config.from_dict({"wetting": {"enabled": True, "precursor": 20e-9},
                             "defect": {"enabled": True, "radius": 20e-6, "edge_width": 10e-6,
                                        "contact_angle": 60.0},
                             "domain": {"cells": 64, "symmetry": "quarter"}})
-    model = build_model(cfg)
+    model = CoupledFilm.from_config(cfg)
     w = model.disjoining.adhesion_energy
     r = np.hypot(model.grid.X, model.grid.Y)
     w_d = 0.022 * (1 - math.cos(math.radians(60.0)))
@@ -141,14 +141,14 @@ def test_bad_wetting_input_is_refused_by_name(changes, match):
 
 def test_unresolved_contact_line_zone_warns():
     from filmflow.config import Config
-    from filmflow.coupling import ResolutionWarning, build_model
+    from filmflow.coupling import CoupledFilm, ResolutionWarning
 
     coarse = Config.from_dict({"wetting": {"enabled": True, "precursor": 20e-9},
                                "domain": {"cells": 16, "symmetry": "quarter"}})
     # E* h*^2 / W = 0.25 um against dx = 22 um
     assert len(coarse.warnings()) == 1 and "E* h*^2 / W" in coarse.warnings()[0]
     with pytest.warns(ResolutionWarning, match="contact-line zone"):
-        build_model(coarse)
+        CoupledFilm.from_config(coarse)
     fine = coarse.updated({"wetting": {"precursor": 0.2e-6}, "time": {"initial_gap": 0.5e-6},
                            "domain": {"cells": 128}})
     # 0.2 um: zone 25 um over 2.7 um cells
@@ -203,18 +203,18 @@ def test_flat_film_mode_grows_at_the_linear_stability_rate(h0):
 
 def test_imperfect_substrate_reaches_the_model():
     from filmflow.config import Config
-    from filmflow.coupling import ResolutionWarning, build_model
+    from filmflow.coupling import CoupledFilm, ResolutionWarning
 
     base = {"substrate": {"period": 25e-6, "rows": 4, "edge_width": 5e-6},
             "domain": {"half_width": 60e-6, "cells": 96},
             "elastomer": {"radius": 0.28e-3}, "load": {"force": 3.7e-4},
             "wetting": {"enabled": True, "precursor": 50e-9}}
     with pytest.warns(ResolutionWarning):
-        perfect = build_model(Config.from_dict(base))
+        perfect = CoupledFilm.from_config(Config.from_dict(base))
     cfg = Config.from_dict(base).updated({"substrate": {"jitter_height": 0.2e-6, "seed": 7},
                                           "wetting": {"contact_angle_jitter": 5.0}})
     with pytest.warns(ResolutionWarning):
-        model = build_model(cfg)
+        model = CoupledFilm.from_config(cfg)
     # 16 pillars of heights 1 um +- 0.2 um: the tallest is above 1 um, and no longer symmetric
     assert 1e-6 < model.topography.max() <= 1.2e-6 and perfect.topography.max() == pytest.approx(1e-6)
     assert not np.allclose(model.topography, model.topography[::-1, :])
