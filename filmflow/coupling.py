@@ -131,10 +131,6 @@ class CoupledFilm:
         """In-plane elastomer displacement (ux, uy) on the grid from the traction q."""
         return self.equations.tangential_displacement(q)
 
-    def local_stiffness(self, dpi, a):
-        """See filmflow.equations.FilmEquations.local_stiffness."""
-        return self.equations.local_stiffness(dpi, a)
-
     def state_from_thickness(self, h, time):
         """The full state implied by a film thickness field (all other fields follow from h)."""
         if self.rigid:
@@ -190,8 +186,8 @@ class CoupledFilm:
         state and dt_eff: filmflow.stepcontrol.StepController.problem); ``guess`` (a FilmState,
         e.g. the step controller's predictor) starts the iteration. A pure function of its
         arguments: no solver state is carried from one step to the next."""
-        # one BLAS thread: the step's vector operations are small, and OpenBLAS threads
-        # spin-waiting on a shared 2-core machine made them 5x slower (measured)
+        # one BLAS thread: the step's vector operations are too small to share out, and idle
+        # OpenBLAS threads spin-wait, taking the cores the solve needs on a shared machine
         with threadpool_limits(limits=1, user_api="blas"):
             return self.scheme.step(state, dt, guess)
 

@@ -62,8 +62,8 @@ class Anderson:
 
     The differences of successive iterates are kept as columns of preallocated arrays, the
     oldest overwritten (the least squares does not depend on the columns' order), and the
-    least squares is solved by pivoted QR: stacking the history anew in every iteration and
-    the SVD-based solver were 10% of a 512^2 dewetting iteration (measured)."""
+    least squares is solved by pivoted QR: the history is not copied in every iteration, and
+    QR is cheaper than the SVD on these tall, well-conditioned systems."""
 
     def __init__(self, depth):
         self.depth = depth
@@ -187,9 +187,8 @@ class FixedPoint:
         self._inv_dt = fipy.Variable(1.0)
         zero = fipy.CellVariable(mesh=mesh, value=0.0)
         # energy-minimising prolongation smoothing: on the film form's fourth-order operator the
-        # default (Jacobi-smoothed) aggregation took 11 / 20 / 25 GMRES iterations at 128^2 /
-        # 256^2 / 640^2 solved cells, growing with the grid; energy smoothing 6 / 10 / 9, the
-        # solve 2.5x faster at 640^2 for a 6% dearer setup (benchmarks/bench_amg.py)
+        # default (Jacobi-smoothed) aggregation's GMRES count grows with the grid, energy
+        # smoothing's does not, for a slightly dearer setup (benchmarks/bench_amg.py)
         self._b = 0.0  # the local stiffness's b of the assembled operator (FixedPoint._assemble)
         self.linear = AssembledSolver(lambda: equations.increment_equation(self._dh, self._c, zero, self._inv_dt,
                                                                            self._b),
@@ -219,13 +218,11 @@ class FixedPoint:
         if distributive:
             # thin where the film's own rate dominates the elastic term, dt M E* k^3 / 2 < 1
             # (k below the crossover k_c), at the transition wavenumber k = pi / max(thin_cells
-            # dx, thin_fraction L). Judged at the grid scale the thin set shrank under
-            # refinement, and at 256 and 512 cells steps of 0.1 s stalled that converged in 14
-            # and 22 iterations with the transition at a fixed length. At L/16 a dewetting
-            # contact's whole thin film (60-300 nm) counted as thick and most steps diverged or
-            # stalled and fell back to the film form (42 and 33 iterations per step at 128^2 and
-            # 256^2); at L/8: 12 and 19, no fallback (squeeze: 7, 9, 16 at 128^2, 256^2, 512^2
-            # against 10, 10, 13 at L/16)
+            # dx, thin_fraction L). A fixed length, not the grid scale: judged at the grid scale
+            # the thin set would shrink under refinement and the scheme change with the grid.
+            # Not too long (L/8): a dewetting contact's whole thin film must count as thin, or
+            # the traction form, the thick film's model, is used where the elastic term sets the
+            # rate and the iteration diverges or stalls (docs/numerics.md section 6 has the counts)
             k = np.pi / max(self.thin_cells * g.dx, self.thin_fraction * g.half_width)
             self._thin = e.crossover_wavenumber(h, dt) > k
             self._unit = None
@@ -254,22 +251,19 @@ class FixedPoint:
         kept within ``[pi / (distributive_cells_max dx), pi / (distributive_cells dx)]``."""
         dx = self.equations.grid.dx
         if not distributive:
-            # alone, the film form is best at n = 2 (21 iterations per step at 64 and 128 cells,
-            # 32 at 256; n = 4: 27, 45, > 120)
+            # alone, the film form is made exact near the grid scale: the elastic term's rate
+            # grows as k^3, so the grid's shortest waves are the stiffest it must correct
+            # (the counts against other n: docs/numerics.md section 6)
             return np.pi / (self.film_form_cells * dx)
         finest = np.pi / (self.distributive_cells * dx)
         if not self._thin.any():
             return finest
         # On the thin cells the elastic term sets the rate of the waves from k_c to the grid's
-        # pi/dx. Exact at the grid's pi/(4 dx) (the best fixed n: dewetting 10.3 / 11.5 / 12.6
-        # iterations per step at 128^2 / 256^2 / 512^2 against 10.6 / 12.6 / 16.8 at n = 2, before
-        # the patch guard), s over-stiffened the waves near k_c by k0 / (2 k_c), a factor that
-        # doubles with every refinement: the dewetting phase took 8.0 / 7.6 / 8.5 / 10.9
-        # iterations per step at 128^2 ... 1024^2 full cells (k_c ~ pi/(16 dx) at 1024^2). At
-        # k_c the fourth-order term b = E*/(4 k0) outgrows the AMG: film-form GMRES per solve at
-        # 1024^2 4.8 (n = 4), 8.8 (n = 6), 20 (n = 8), 94 (k_c, rejected steps); pyamg's linear
-        # candidates (B = 1, x, y, which the fourth-order term does not see) took it to 3.9 at
-        # n = 8 but made the setup 3.7x dearer, and the step slower
+        # pi/dx. Made exact at a fixed fraction of the grid's pi/dx, s over-stiffens the waves
+        # near k_c by k0 / (2 k_c), a factor that doubles with every refinement; made exact at
+        # k_c itself, the fourth-order term b = E*/(4 k0) outgrows what the AMG preconditioner
+        # handles. Hence k_c clipped to [pi/(distributive_cells_max dx), pi/(distributive_cells
+        # dx)] (docs/numerics.md section 6 has the counts)
         kc = self.equations.crossover_wavenumber(float(h[self._thin].min()), dt)
         return float(np.clip(kc, np.pi / (self.distributive_cells_max * dx), finest))
 
@@ -286,10 +280,10 @@ class FixedPoint:
         traction form gives dq. The surface of the thick film then follows the contact's
         deformation, as it must, instead of being held in place by a traction the liquid there
         cannot carry (with the film form alone, that traction made a first iterate whose
-        residual in the outer film was 1e3-1e4 times the starting one). A traction carried by
-        the thin cells alone that makes dh exactly there (the scheme before commit 7c41956) is
-        a flat-punch problem, singular at the support's edge: its spike at the thin/thick
-        interface held the largest residual there and grew sharper with the grid."""
+        residual in the outer film was 1e3-1e4 times the starting one). The thin cells' traction
+        is the whole surface's K(dh - dD) kept there, not a traction carried by the thin cells
+        alone that makes dh exactly there: that is a flat-punch problem, singular at the
+        support's edge, whose spike at the thin/thick interface grows sharper with the grid."""
         e, g = self.equations, self.equations.grid
         thin = self._thin
         if thin.any():
@@ -316,9 +310,8 @@ class FixedPoint:
         increment first; if its linear solve fails, or it diverges, the film form (slower).
         A stalled distributive iteration is returned as it is: the step is retried shorter,
         unless it came within STALL_ACCEPT of the tolerance (then it is returned converged).
-        The film form after a stall rescued none of 13 stalled steps of the paper-scale
-        d_p = 25 um case (it stalled or diverged too, ~10% of the run's iterations) and none
-        in the test suite."""
+        No film-form retry after a stall: a stall is the step being too long, which the film
+        form (the slower iteration) does not change; a shorter step does."""
         result = self._iterate(state, dt, guess, self.distributive)
         if result.converged or not self.distributive or result.stalled:
             return result

@@ -38,8 +38,8 @@ class FilmGrid:
         m = self.mesh
         self.open_faces = m.exteriorFaces if symmetry == "none" else (m.facesRight | m.facesTop)
         self.mirror_faces = None if symmetry == "none" else (m.facesLeft | m.facesBottom)
-        # the mirror planes' face masks as arrays: FiPy rebuilds facesLeft/facesBottom on every
-        # access (4% of a dewetting step at 512^2, measured)
+        # the mirror planes' face masks as arrays, built once: FiPy rebuilds facesLeft and
+        # facesBottom on every access, and the residual reads them in every iteration
         self.faces_left = None if symmetry == "none" else np.asarray(m.facesLeft.value)
         self.faces_bottom = None if symmetry == "none" else np.asarray(m.facesBottom.value)
         # the full square the elastic operator sees

@@ -21,7 +21,8 @@ product ::
 (K applied matrix-free by FFT; the free traction by conjugate gradients), right-
 preconditioned by the block factorisation of ``[[A, j], [l^T, d]]``: A the FiPy local-
 stiffness film operator of CoupledFilm, ``dh/dt - div(M c grad dh) + div(M grad(b lap dh))``
-with ``c = CoupledFilm.local_stiffness(Pi')`` (GMRES + pyamg, ``CoupledFilm._solve_increment``);
+with ``c = FilmEquations.local_stiffness(Pi', a)`` (GMRES + pyamg: the fixed point's film-form
+increment, FixedPoint.increment, at the operator it assembles);
 ``j = dR/dD``, ``l^T v = integral(K(1) v) / F`` (K symmetric), ``d = dL/dD`` and the scalar
 Schur complement ``d - l^T A^-1 j``. Forcing
 terms: Eisenstat-Walker (choice 2); a backtracking line search on the residual norm that

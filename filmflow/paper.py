@@ -49,19 +49,13 @@ ISOTHERM = {"adhesion_energy": 0.0, "exponents": (4.0, 3.0), "precursor": 50e-9}
 
 SETTINGS = {
     # contact radius a (m), pillar edge s_p (m), cell size (m), end time (s) (a dict setting may
-    # also give adhesion_energy, exponents and precursor in place of ISOTHERM's),
-    # largest step (s; at 0.05 the full d_p = 25 um case sat at the cap from t = 0.48 s with a
-    # local error of 2.5e-5 against the tolerance 1e-3; at 1.0 the error control set 0.1-0.2 s
-    # steps until nucleation at 2.03 s and 0.01-0.7 s after it; the small cases never reach the
-    # cap), the film increment's GMRES tolerance (1e-1, the Config default: at 1e-2 paper-scale
-    # steps took the same fixed-point iterations, within one, for 1.4-1.7x the GMRES iterations;
-    # at 1e-6 before that the coarse quick d_p = 25 um case reached the edge at 0.8766 s against
-    # 0.8776 s at 1e-2, in 157 steps against 158, and 1.5x slower),
-    # the fixed point's tolerance: 1e-4, a tenth of the local time error time.tolerance = 1e-3 (the
-    # ratio of CVODE's nonlinear test). Against 1e-5 at the small setting: d_p = 25 um t_edge
-    # 0.77790 -> 0.77814 s, t_nuc 0.0810 -> 0.0801 s (the same step of ~3 ms), the end volume
-    # within 3e-4, 27% fewer iterations; flat t_edge 1.6494 -> 1.6552 s (+0.35%, where a 3x
-    # tighter time.tolerance moves it 0.7-0.9%), 28% fewer iterations
+    # also give adhesion_energy, exponents and precursor in place of ISOTHERM's); the largest
+    # step (s), high enough that the error control, not the cap, sets the step; the film
+    # increment's GMRES tolerance (the Config default: an increment only has to point the right
+    # way, and a tighter solve costs GMRES iterations without saving fixed-point ones); the fixed
+    # point's tolerance, a tenth of the local time error time.tolerance = 1e-3 (the ratio of
+    # CVODE's nonlinear test, config.NONLINEAR_OVER_LOCAL_ERROR). The runs that chose them:
+    # docs/numerics.md section 2 and docs/benchmarks.md section 3
     "small": {"contact_radius": 40e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "end": 5.0,
               "dt_max": 0.1, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4},
     "medium": {"contact_radius": 80e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "end": 20.0,

@@ -149,8 +149,7 @@ def test_a_step_is_bitwise_reproducible_between_processes():
     import sys
 
     script = (
-        "import hashlib, warnings\n"
-        "warnings.simplefilter('ignore')\n"
+        "import hashlib\n"
         "from filmflow.paper import small_flat_case\n"
         "from filmflow.coupling import CoupledFilm\n"
         "m = CoupledFilm.from_config(small_flat_case(32))\n"

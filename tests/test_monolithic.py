@@ -4,7 +4,6 @@ coupling is stiff, honest failure, the load balance, the rigid sphere, the compa
 
 import itertools
 import json
-import warnings
 
 import numpy as np
 import pytest
@@ -169,9 +168,7 @@ def test_driver_runs_the_monolithic_solver():
 def test_compare_command_writes_the_report_and_plots(tmp_path, capsys):
     path = tmp_path / "tiny.toml"
     path.write_text(Config.from_dict(TINY).to_toml())
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        code = main(["compare", str(path), "--out", str(tmp_path / "cmp"), "--json", "--tolerances", "1e-4"])
+    code = main(["compare", str(path), "--out", str(tmp_path / "cmp"), "--json", "--tolerances", "1e-4"])
     assert code == 0
     saved = json.loads((tmp_path / "cmp" / "compare.json").read_text())
     assert json.loads(capsys.readouterr().out) == saved
@@ -194,15 +191,13 @@ def test_compare_command_writes_the_report_and_plots(tmp_path, capsys):
 
 def test_newton_converges_fast_under_wetting():
     # a 50 nm film under the Hertz load with a disjoining pressure (h* = 20 nm, spinodal 30 nm):
-    # the repulsive branch stiffens the film where it is thinnest; measured: Newton 3
-    # iterations, the fixed point 24 (it diverged before the increment operator's stiffness
-    # was floored, commit a005565)
+    # the repulsive branch stiffens the film where it is thinnest, which Newton's exact
+    # Jacobian sees and the fixed point's local increment operator only approximates (its
+    # stiffness is floored, equations.C_FLOOR, so that it does not diverge here)
     dis = DisjoiningPressure(0.022 * (1 - np.cos(np.radians(30))), 20e-9)
     seq, mono = soft(disjoining=dis), MonolithicFilm(soft(disjoining=dis))
     state = seq.hertz_state(0.05e-6)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        r_seq = seq.step(state, 1e-2)
+    r_seq = seq.step(state, 1e-2)
     r_mono = mono.step(state, 1e-2)
     assert r_seq.converged, r_seq.message
     assert r_mono.converged, r_mono.message
