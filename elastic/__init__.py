@@ -1,8 +1,30 @@
 """Elastic surface response of a soft solid: spectral (FFT) operators, analytic
-reference solutions and contact mechanics. Knows nothing about liquids. SI units."""
+reference solutions and contact mechanics. Knows nothing about liquids. SI units.
 
-from .operators import BondedLayer, FreeHalfSpace, MirroredFreeHalfSpace, PeriodicHalfSpace, contact_modulus
-from .unitcell import critical_forces, solve_unitcell
+The operators and the unit-cell solver are loaded on first use (``elastic.FreeHalfSpace``):
+importing a light module of the package (:mod:`elastic.reference`, :mod:`elastic.validation`,
+:mod:`elastic.constants`) does not load the FFT operators and scipy's solvers, so that
+filmflow's configuration can use the package's formulas and constants.
+"""
 
-__all__ = ["PeriodicHalfSpace", "FreeHalfSpace", "MirroredFreeHalfSpace", "BondedLayer", "contact_modulus",
-           "solve_unitcell", "critical_forces"]
+import importlib
+
+_EXPORTS = {
+    "PeriodicHalfSpace": "operators", "FreeHalfSpace": "operators", "MirroredFreeHalfSpace": "operators",
+    "BondedLayer": "operators", "contact_modulus": "reference", "solve_unitcell": "unitcell",
+    "critical_forces": "unitcell",
+}
+
+__all__ = list(_EXPORTS)
+
+
+def __getattr__(name):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

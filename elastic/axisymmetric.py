@@ -21,8 +21,7 @@ import numpy as np
 import scipy.linalg
 
 from . import validation
-from .operators import contact_modulus
-from .reference import boussinesq_disc_displacement, boussinesq_disc_radial_displacement
+from .reference import boussinesq_disc_displacement, boussinesq_disc_radial_displacement, contact_modulus
 
 
 class AxisymmetricHalfSpace:

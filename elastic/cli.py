@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from . import reference, unitcell, validation
+from . import constants, reference, unitcell, validation
 from .operators import FreeHalfSpace
 
 
@@ -80,8 +80,10 @@ def _add_demo(sub):
     p.add_argument("--cells", type=int, default=256,
                    help=f"grid cells per side, even, in [{DEMO_CELLS[0]}, {DEMO_CELLS[1]}] (default 256)")
     p.add_argument("--width", type=float, default=1e-3, help="domain side in m (default 1e-3)")
-    p.add_argument("--young", type=float, default=1.365e6, help="Young's modulus E in Pa (default 1.365e6)")
-    p.add_argument("--poisson", type=float, default=0.499, help="Poisson ratio (default 0.499)")
+    p.add_argument("--young", type=float, default=constants.YOUNG,
+                   help="Young's modulus E in Pa (default: the paper's, %(default)g)")
+    p.add_argument("--poisson", type=float, default=constants.POISSON,
+                   help="Poisson ratio (default: the paper's, %(default)g)")
     p.add_argument("--sphere-radius", type=float, default=2e-3, help="sphere radius R in m (default 2e-3)")
     p.add_argument("--out", help="directory for the figure")
     p.set_defaults(func=_demo)

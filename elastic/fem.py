@@ -27,6 +27,7 @@ import scipy.sparse
 import scipy.sparse.linalg
 import scipy.spatial
 
+from .constants import PILLAR_RADIUS, POISSON, YOUNG
 from .operators import BondedLayer
 
 
@@ -99,7 +100,7 @@ def _cell_triangulation(half, radius, size):
     return pts, tri
 
 
-def cell_mesh(period=17e-6, radius=3.5e-6, thickness=17e-6, mesh_size=None, edge_size=None,
+def cell_mesh(period=17e-6, radius=PILLAR_RADIUS, thickness=17e-6, mesh_size=None, edge_size=None,
               grading=None, depth_growth=4.0):
     """Tetrahedral mesh of the 1/8 unit cell prism, graded towards the punch edge.
 
@@ -386,8 +387,8 @@ def _punch_summary(delta, w_alpha, w_beta):
             "protrusion_beta": float(delta - w_beta)}
 
 
-def fem_flat_punch_cell(period=17e-6, radius=3.5e-6, thickness=17e-6, young=1.365e6,
-                        poisson=0.499, pressure=1e5, mesh_size=None, edge_size=None,
+def fem_flat_punch_cell(period=17e-6, radius=PILLAR_RADIUS, thickness=17e-6, young=YOUNG,
+                        poisson=POISSON, pressure=1e5, mesh_size=None, edge_size=None,
                         grading=None, formulation="mixed", solver="auto"):
     """Case 1 on the 3D 1/8 cell: frictionless rigid flat punch of ``radius`` (m) on the pillar
     top, mean normal traction ``pressure`` (Pa) over the cell, the rest of the top free.
@@ -419,8 +420,8 @@ def fem_flat_punch_cell(period=17e-6, radius=3.5e-6, thickness=17e-6, young=1.36
     return out
 
 
-def spectral_flat_punch_cell(period=17e-6, radius=3.5e-6, thickness=17e-6, young=1.365e6,
-                             poisson=0.499, pressure=1e5, cells=512, rtol=1e-10):
+def spectral_flat_punch_cell(period=17e-6, radius=PILLAR_RADIUS, thickness=17e-6, young=YOUNG,
+                             poisson=POISSON, pressure=1e5, cells=512, rtol=1e-10):
     """The same case-1 punch on the full periodic cell, spectral: :class:`BondedLayer` on an
     ``cells`` x ``cells`` grid of sample points ``x_i = i d / n`` (beta at index (0, 0), alpha at
     (n/2, 0), the pillar centre at (n/2, n/2)).
@@ -467,8 +468,8 @@ def spectral_flat_punch_cell(period=17e-6, radius=3.5e-6, thickness=17e-6, young
     return out
 
 
-def fem_check(period=17e-6, thickness=None, pressure=1e5, radius=3.5e-6, young=1.365e6,
-              poisson=0.499, mesh_size=None, cells=1024, formulation="mixed", solver="auto"):
+def fem_check(period=17e-6, thickness=None, pressure=1e5, radius=PILLAR_RADIUS, young=YOUNG,
+              poisson=POISSON, mesh_size=None, cells=1024, formulation="mixed", solver="auto"):
     """Case 1 (tall pillars, flat punch) of the unit cell: 3D finite elements against the
     spectral bonded layer of the same ``thickness`` H (m, default H = d_p).
 

@@ -19,11 +19,7 @@ import scipy.fft
 import scipy.sparse.linalg
 
 from . import validation
-
-
-def contact_modulus(young, poisson):
-    """Plane-strain (contact) modulus ``E* = E / (1 - nu^2)`` in Pa."""
-    return young / (1.0 - poisson**2)
+from .reference import contact_modulus  # re-exported: elastic.operators.contact_modulus
 
 
 class _SurfaceOperator:

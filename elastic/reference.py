@@ -8,7 +8,11 @@ A49 (1939).
 """
 
 import numpy as np
-import scipy.special
+
+
+def contact_modulus(young, poisson):
+    """Plane-strain (contact) modulus ``E* = E / (1 - nu^2)`` in Pa."""
+    return young / (1.0 - poisson**2)
 
 
 def boussinesq_disc_displacement(r, pressure, radius, contact_modulus):
@@ -18,6 +22,8 @@ def boussinesq_disc_displacement(r, pressure, radius, contact_modulus):
     outside (complete elliptic integrals of modulus r/a or a/r). Centre ``2 p a / E*``,
     edge ``4 p a / (pi E*)``.
     """
+    import scipy.special  # here: the module stays light for filmflow's configuration
+
     r = np.abs(np.asarray(r, dtype=float))
     a = radius
     inside = r <= a
@@ -55,6 +61,20 @@ def hertz_peak_pressure(contact_radius, sphere_radius, contact_modulus):
 def hertz_force(contact_radius, sphere_radius, contact_modulus):
     """Hertz load ``F = 4 E* a^3 / (3 R)`` (N)."""
     return 4 * contact_modulus * contact_radius**3 / (3 * sphere_radius)
+
+
+def hertz_approach(contact_radius, sphere_radius):
+    """Hertz approach ``delta = a^2 / R`` (m): how far the sphere's apex moves into the body."""
+    return contact_radius**2 / sphere_radius
+
+
+def hertz_gap(r, force, sphere_radius, contact_modulus):
+    """Gap (m) between the sphere pressed by ``force`` (Hertz) and the plane it touches:
+    ``r^2 / (2R) - delta + w(r)``, zero (to rounding) inside the contact, positive outside."""
+    a = hertz_contact_radius(force, sphere_radius, contact_modulus)
+    p0 = hertz_peak_pressure(a, sphere_radius, contact_modulus)
+    return r**2 / (2 * sphere_radius) - hertz_approach(a, sphere_radius) + hertz_displacement(r, p0, a,
+                                                                                            contact_modulus)
 
 
 def hertz_pressure(r, peak_pressure, contact_radius):

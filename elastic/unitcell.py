@@ -22,14 +22,14 @@ import math
 import numpy as np
 import scipy.optimize
 
-from . import validation
+from . import constants, validation
 from .contact import solve_contact
 from .operators import BondedLayer, PeriodicHalfSpace
 from .topography import check_pillars, periodic_cell
 
-#: The paper's parameters (r_p, h_p, s_p in m; E in Pa; C_f in Pa m^-3/2).
-PAPER = {"radius": 3.5e-6, "height": 1e-6, "edge_width": 2.5e-6, "young": 1.365e6, "poisson": 0.499,
-         "stiffness": 1e17}
+#: The paper's parameters (r_p, h_p, s_p in m; E in Pa; C_f in Pa m^-3/2; elastic.constants).
+PAPER = {"radius": constants.PILLAR_RADIUS, "height": constants.PILLAR_HEIGHT, "edge_width": constants.PILLAR_EDGE,
+         "young": constants.YOUNG, "poisson": constants.POISSON, "stiffness": constants.CONTACT_STIFFNESS}
 
 #: Minimum number of grid cells across the resolved length (s_p, or r_p for sharp pillars).
 MIN_CELLS_ACROSS = 4

@@ -188,10 +188,7 @@ class AxisymmetricFilm:
     def hertz_state(self, film_thickness):
         """The Hertz contact under the load over a uniform film ``film_thickness`` (m), as
         filmflow.coupling.CoupledFilm.hertz_state."""
-        R, Es, r = self.sphere_radius, self.contact_modulus, self.grid.r
-        a = ref.hertz_contact_radius(self.force, R, Es)
-        p0 = ref.hertz_peak_pressure(a, R, Es)
-        gap = r**2 / (2 * R) - a**2 / R + ref.hertz_displacement(r, p0, a, Es)
+        gap = ref.hertz_gap(self.grid.r, self.force, self.sphere_radius, self.contact_modulus)
         return self.state_from_thickness(film_thickness + np.maximum(gap, 0.0), 0.0)
 
     def undeformed_state(self, initial_gap):

@@ -23,7 +23,7 @@ from .config import Config, load_config
 
 def _check_out(path):
     """``--out`` is a directory that exists or can be created, and takes files (creates nothing)."""
-    from elastic.validation import output_dir  # the elastic package loads its FFT operators
+    from elastic.validation import output_dir  # here: only the commands that write files need it
 
     return output_dir("--out", path)
 

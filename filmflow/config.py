@@ -25,6 +25,12 @@ import textwrap
 import tomllib
 from dataclasses import dataclass, field, fields
 
+from elastic.reference import contact_modulus, hertz_contact_radius, hertz_peak_pressure
+
+from .constants import (CONTACT_ANGLE, PILLAR_EDGE, PILLAR_HEIGHT, PILLAR_RADIUS, POISSON, SURFACE_TENSION,
+                        VISCOSITY, YOUNG)
+from .wetting import spreading_energy
+
 # Cells required across the smooth pillar edge s_p for the topography to be resolved.
 CELLS_PER_EDGE = 4
 # The domain half width must exceed this multiple of the Hertz contact radius: the outer
@@ -116,11 +122,11 @@ def _coerce(section, f, value):
 
 
 def _spreading_energy(adhesion_energy, surface_tension, contact_angle):
-    """``adhesion_energy`` if set (> 0), else ``gamma_L (1 - cos theta)`` (J/m^2). Written here
-    rather than imported from filmflow.wetting, which loads the elastic operators."""
+    """``adhesion_energy`` if set (> 0), else ``gamma_L (1 - cos theta)`` (J/m^2,
+    filmflow.wetting.spreading_energy)."""
     if adhesion_energy > 0:
         return adhesion_energy
-    return surface_tension * (1.0 - math.cos(math.radians(contact_angle)))
+    return spreading_energy(contact_angle, surface_tension)
 
 
 class _Section:
@@ -143,8 +149,8 @@ class ElastomerConfig(_Section):
     """[elastomer]: the soft sphere (paper: E = 1.365 MPa, nu = 0.499)."""
 
     name = "elastomer"
-    young: float = _param(1.365e6, "Pa", "Young's modulus E", low=0)
-    poisson: float = _param(0.499, "", "Poisson ratio nu", low=-1, high=0.5)
+    young: float = _param(YOUNG, "Pa", "Young's modulus E", low=0)
+    poisson: float = _param(POISSON, "", "Poisson ratio nu", low=-1, high=0.5)
     radius: float = _param(0.56e-3, "m", "sphere radius R (0.56 mm keeps the paper's p0 = 145 kPa at a = 70 um)",
                            low=0)
     rigid: bool = _param(False, "", "rigid sphere (no elastic deformation; Taylor squeeze film)")
@@ -154,7 +160,7 @@ class ElastomerConfig(_Section):
     @property
     def contact_modulus(self):
         """``E* = E / (1 - nu^2)`` (Pa)."""
-        return self.young / (1.0 - self.poisson**2)
+        return contact_modulus(self.young, self.poisson)
 
 
 @dataclass(frozen=True)
@@ -162,7 +168,7 @@ class LiquidConfig(_Section):
     """[liquid]: the film (paper: eta = 0.2646 Pa s)."""
 
     name = "liquid"
-    viscosity: float = _param(0.2646, "Pa s", "dynamic viscosity eta", low=0)
+    viscosity: float = _param(VISCOSITY, "Pa s", "dynamic viscosity eta", low=0)
 
 
 @dataclass(frozen=True)
@@ -172,9 +178,9 @@ class SubstrateConfig(_Section):
 
     name = "substrate"
     period: float = _param(math.inf, "m", "pillar period d_p (inf = flat substrate)", low=0, allow_inf=True)
-    pillar_radius: float = _param(3.5e-6, "m", "pillar radius r_p", low=0)
-    pillar_height: float = _param(1e-6, "m", "pillar height h_p", low=0)
-    edge_width: float = _param(2.5e-6, "m", "width s_p of the smoothed pillar edge", low=0)
+    pillar_radius: float = _param(PILLAR_RADIUS, "m", "pillar radius r_p", low=0)
+    pillar_height: float = _param(PILLAR_HEIGHT, "m", "pillar height h_p", low=0)
+    edge_width: float = _param(PILLAR_EDGE, "m", "width s_p of the smoothed pillar edge", low=0)
     rows: int = _param(10, "", "pillar rows (= columns), even so that the origin is a unit-cell centre",
                        low=2, low_open=False, even=True)
     jitter_position: float = _param(0.0, "m", "imperfect array: pillar centres moved by up to +-this in x and y "
@@ -309,8 +315,8 @@ class WettingConfig(_Section):
 
     name = "wetting"
     enabled: bool = _param(False, "", "partial wetting by a disjoining pressure")
-    contact_angle: float = _param(30.0, "deg", "equilibrium contact angle theta", low=0, high=180, high_open=True)
-    surface_tension: float = _param(0.022, "N/m", "liquid surface tension gamma_L", low=0)
+    contact_angle: float = _param(CONTACT_ANGLE, "deg", "equilibrium contact angle theta", low=0, high=180, high_open=True)
+    surface_tension: float = _param(SURFACE_TENSION, "N/m", "liquid surface tension gamma_L", low=0)
     precursor: float = _param(20e-9, "m", "precursor (dry) film thickness h*", low=0)
     exponents: tuple = _param((3.0, 2.0), "", "exponents [n, m] of Pi, n > m > 1")
     adhesion_energy: float = _param(0.0, "J/m^2", "spreading energy W; 0 = gamma_L (1 - cos theta)", low=0,
@@ -388,14 +394,12 @@ class Config:
     @property
     def hertz_contact_radius(self):
         """Hertz contact radius ``a = (3 F R / (4 E*))^(1/3)`` (m) of the dry sphere."""
-        # written out rather than imported from elastic.reference: importing elastic loads the
-        # FFT operators, and reading a config must stay light
-        return (3 * self.load.force * self.elastomer.radius / (4 * self.elastomer.contact_modulus)) ** (1 / 3)
+        return hertz_contact_radius(self.load.force, self.elastomer.radius, self.elastomer.contact_modulus)
 
     @property
     def hertz_peak_pressure(self):
         """Hertz peak pressure ``p0 = 2 E* a / (pi R)`` (Pa)."""
-        return 2 * self.elastomer.contact_modulus * self.hertz_contact_radius / (math.pi * self.elastomer.radius)
+        return hertz_peak_pressure(self.hertz_contact_radius, self.elastomer.radius, self.elastomer.contact_modulus)
 
     def _check(self):
         s, d = self.substrate, self.domain

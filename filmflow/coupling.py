@@ -21,6 +21,7 @@ import warnings
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from elastic import reference as ref
 from elastic import topography as topo
 
 from .config import ResolutionWarning  # re-exported: tests and users import it from here
@@ -162,15 +163,10 @@ class CoupledFilm:
     def hertz_state(self, film_thickness):
         """Hertzian start: the elastomer already flattened by the load F (Hertz theory) over a
         film of uniform thickness ``film_thickness`` (m) above the substrate's top level."""
-        from elastic import reference as ref
-
         if self.rigid:
             raise ValueError("time.start = 'hertz' needs a deformable elastomer (elastomer.rigid = false)")
-        R, Es = self.sphere_radius, self.contact_modulus
-        a = ref.hertz_contact_radius(self.force, R, Es)
-        p0 = ref.hertz_peak_pressure(a, R, Es)
         r = np.hypot(self.grid.X, self.grid.Y)
-        gap = r**2 / (2 * R) - a**2 / R + ref.hertz_displacement(r, p0, a, Es)
+        gap = ref.hertz_gap(r, self.force, self.sphere_radius, self.contact_modulus)
         h = film_thickness + float(self.topography.max()) + np.maximum(gap, 0.0) - self.topography
         return self.state_from_thickness(h, 0.0)
 

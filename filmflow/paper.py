@@ -25,7 +25,11 @@ configuration is reused, so the three figures share their runs, and a killed cas
 
 import math
 
+from elastic import reference as ref
+
 from .config import Config
+from .constants import (CONTACT_ANGLE, CONTACT_OVER_RADIUS, DEFECT_CONTACT_ANGLE, DEFECT_RADIUS, PILLAR_HEIGHT,
+                        PILLAR_RADIUS, POISSON, SURFACE_TENSION, VISCOSITY, YOUNG)
 
 PERIODS = (15e-6, 20e-6, 22e-6, 25e-6, 50e-6, 100e-6, math.inf)
 """Pillar periods d_p (m) of the paper's simulations; inf is the flat substrate."""
@@ -36,9 +40,6 @@ FIGURE_PERIODS = {5: PERIODS[:-1], 7: PERIODS, 8: PERIODS[:-1]}
 # Fig. 5's moments r_cl_axis / h_p: the paper's, and smaller ones for the smaller contacts
 # (a = 40 um: with the former isotherm the spot joined the contact's dried rim at r_cl_axis = 7-22 um)
 FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "medium": (10, 20, 30, 40, 60), "small": (6, 8, 10, 15, 20)}
-
-# a/R of the paper (a = 250 um, R = 2 mm): keeps p0 = 2 E* a / (pi R) = 145 kPa at any a
-CONTACT_OVER_RADIUS = 0.125
 
 # The wetting energetics of every setting: spreading energy W (J/m^2; 0 = gamma_L (1 - cos 30 deg)),
 # the exponents (n, m) of Pi and the precursor h* (m). The paper does not give them; they are
@@ -82,13 +83,12 @@ def case_config(period, setting="small"):
     """The :class:`Config` of the paper case with pillar period ``period`` (m, inf = flat), at
     the ``small`` or ``full`` :data:`SETTINGS`, or at ``setting`` (a dict with the same keys)."""
     s = _settings(setting)
-    young, poisson = 1.365e6, 0.499
-    contact_modulus = young / (1 - poisson**2)
+    young, poisson = YOUNG, POISSON
     a = s["contact_radius"]
     radius = a / CONTACT_OVER_RADIUS
-    force = 4 * contact_modulus * a**3 / (3 * radius)
+    force = ref.hertz_force(a, radius, ref.contact_modulus(young, poisson))
     half_width = 1.6 * a
-    substrate = {"pillar_radius": 3.5e-6, "pillar_height": 1e-6, "edge_width": s["edge_width"]}
+    substrate = {"pillar_radius": PILLAR_RADIUS, "pillar_height": PILLAR_HEIGHT, "edge_width": s["edge_width"]}
     if math.isfinite(period):
         # the array covers the domain; at least one unit cell (2 rows) round the origin
         rows = max(2, 2 * math.ceil(half_width / period - 1e-9))
@@ -97,7 +97,7 @@ def case_config(period, setting="small"):
     cells = 2 * math.ceil(half_width / s["dx"])
     return Config.from_dict({
         "elastomer": {"young": young, "poisson": poisson, "radius": radius},
-        "liquid": {"viscosity": 0.2646},
+        "liquid": {"viscosity": VISCOSITY},
         "substrate": substrate,
         "load": {"force": force},
         "domain": {"half_width": half_width, "cells": cells, "symmetry": "quarter"},
@@ -106,11 +106,11 @@ def case_config(period, setting="small"):
         "output": {"every": 1},
         "solver": {"max_iterations": 80, "linear_tolerance": s["linear_tolerance"],
                    "tolerance": s.get("solver_tolerance", 0.0)},
-        "wetting": {"enabled": True, "contact_angle": 30.0, "surface_tension": 0.022,
+        "wetting": {"enabled": True, "contact_angle": CONTACT_ANGLE, "surface_tension": SURFACE_TENSION,
                     "adhesion_energy": s.get("adhesion_energy", ISOTHERM["adhesion_energy"]),
                     "exponents": list(s.get("exponents", ISOTHERM["exponents"])),
                     "precursor": s.get("precursor", ISOTHERM["precursor"])},
-        "defect": {"enabled": True, "radius": 5e-6, "contact_angle": 90.0, "edge_width": 2e-6},
+        "defect": {"enabled": True, "radius": DEFECT_RADIUS, "contact_angle": DEFECT_CONTACT_ANGLE, "edge_width": 2e-6},
     })
 
 

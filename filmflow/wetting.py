@@ -16,10 +16,16 @@ from elastic import validation
 
 
 def spreading_energy(contact_angle, surface_tension):
-    """``W = gamma_L (1 - cos theta)`` (J/m^2) for ``contact_angle`` theta in degrees, (0, 180)."""
-    if not 0 < contact_angle < 180:
+    """``W = gamma_L (1 - cos theta)`` (J/m^2) for ``contact_angle`` theta in degrees, (0, 180):
+    a number, or a field (elementwise; a contact-angle field)."""
+    theta = np.asarray(contact_angle, dtype=float)
+    if not np.all((0 < theta) & (theta < 180)):
         raise ValueError(f"contact_angle must lie in (0, 180) degrees, got {contact_angle!r}")
-    return validation.positive("surface_tension", surface_tension) * (1 - math.cos(math.radians(contact_angle)))
+    gamma = validation.positive("surface_tension", surface_tension)
+    if theta.ndim == 0:
+        # a number by the math library, as a configuration's W has always been computed
+        return gamma * (1 - math.cos(math.radians(contact_angle)))
+    return gamma * (1 - np.cos(np.radians(theta)))
 
 
 def spinodal_thickness(precursor, n, m):
@@ -123,7 +129,7 @@ def adhesion_from_config(X, Y, wetting, defect, seed=0):
     if wetting.contact_angle_jitter > 0:
         theta = contact_angle_field(X, Y, wetting.contact_angle, wetting.contact_angle_jitter,
                                     wetting.contact_angle_correlation, seed)
-        energy = wetting.surface_tension * (1 - np.cos(np.radians(theta)))
+        energy = spreading_energy(theta, wetting.surface_tension)
         if wetting.adhesion_energy > 0:
             energy *= wetting.adhesion_energy / wetting.spreading_energy
     else:
