@@ -2,7 +2,7 @@
 
     python benchmarks/bench_amg.py [--cells 256 512 1280] [--json out.json]
 
-The film-form increment operator of the fixed point (FilmEquations.increment_equation:
+The film-form increment operator of the fixed point (filmflow.increments.increment_equation:
 ``dh/dt + div(dh u) - div(M c grad dh) + div(M grad(b lap dh))``, FiPy-assembled) of the
 squeeze contact of bench_step.py (R = 2 mm, F = 5 mN, +-400 um, Hertz start under 0.3 um) at
 dt = 1 ms, with the right-hand side the residual of the Hertz state against an old film 0.1%
@@ -37,10 +37,10 @@ def operator(cells, dt=1e-3):
     state = model.initial_state()
     e, scheme = model.equations, model.scheme
     _, dpi = e.disjoining_pressure(state.h)
-    scheme._assemble(state.h, dpi, dt, state.p, True)
+    scheme.assemble(state.h, dpi, dt, state.p, True)
     u_old = e.tangential_displacement(state.q) if e.surface_velocity else None
     r, _ = e.residual(state.h, state.p, state.q, 1.001 * state.h, u_old, dt)
-    return scheme.linear.matrix, -scheme._volumes * e.grid.to_fipy(r)
+    return scheme.film.linear.matrix, -scheme.film.volumes * e.grid.to_fipy(r)
 
 
 def measure(A, b, options, rtol=1e-2):

@@ -44,8 +44,9 @@ class AssembledSolver:
     in at most ``maxiter`` iterations and raises LinearSolveError if it does not get there.
     Inside a nonlinear step the operator is a preconditioner of a defect correction, so it is
     assembled once per step (or when the iterate has moved far) and reused: FiPy's assembly
-    was ~60% of a loosely converged solve. Counters: ``assemblies``, ``solves``,
-    ``iterations`` (total GMRES), ``last_iterations``.
+    was ~60% of a loosely converged solve. ``preconditioner``: one V-cycle of the hierarchy
+    (a scipy LinearOperator). Counters: ``assemblies``, ``solves``, ``iterations`` (total
+    GMRES), ``last_iterations``.
     """
 
     def __init__(self, equation, var, rtol=1e-2, maxiter=100, **amg_options):
@@ -79,7 +80,7 @@ class AssembledSolver:
         self.matrix.sum_duplicates()
         self.rhs = np.array(self.equation.RHSvector, dtype=float)
         self.hierarchy = _seeded(pyamg.smoothed_aggregation_solver, self.matrix, **self.amg_options)
-        self._precondition = self.hierarchy.aspreconditioner(cycle="V")
+        self.preconditioner = self.hierarchy.aspreconditioner(cycle="V")
         self.assemblies += 1
 
     def solve(self, b=None, what="the film increment"):
@@ -99,7 +100,7 @@ class AssembledSolver:
         # scipy counts maxiter in restart cycles (and stops early with maxiter = 1)
         restart = min(self.maxiter, 50)
         x, info = spla.gmres(self.matrix, b, rtol=self.rtol, atol=0.0, restart=restart,
-                             maxiter=-(-self.maxiter // restart), M=self._precondition, callback=callback,
+                             maxiter=-(-self.maxiter // restart), M=self.preconditioner, callback=callback,
                              callback_type="pr_norm")
         self.solves += 1
         self.last_iterations = count[0]

@@ -1,6 +1,7 @@
 """The discrete equations of one backward-Euler step of the coupled film-elastomer system:
-the residual and its local linearisation (docs/model.md sections 2-4). The schemes that
-solve them (filmflow.fixedpoint, the sequential production scheme, and filmflow.monolithic,
+the residual, the elastic response and the flux's derivative (docs/model.md sections 2-4;
+the local approximation of the Jacobian that preconditions the schemes is filmflow.increments).
+The schemes that solve them (filmflow.fixedpoint, the sequential production scheme, and filmflow.monolithic,
 the Newton reference) are written over this one class, as PETSc's SNES separates the
 residual from the solver.
 
@@ -27,10 +28,6 @@ import fipy
 import elastic
 
 
-# Smallest local stiffness of the increment operator, as a fraction of a = E* k0 / 4.
-C_FLOOR = 0.1
-
-
 def mobility(h, viscosity):
     """Film mobility ``M = h^3 / (12 eta)`` (m^3 / (Pa s))."""
     return h**3 / (12.0 * viscosity)
@@ -42,7 +39,7 @@ def mobility_derivative(h, viscosity):
 
 
 class FilmEquations:
-    """Residual, elastic response and local linearisation of the coupled step.
+    """Residual and elastic response of the coupled step.
 
     Parameters (SI): ``grid`` a FilmGrid; ``young`` E (Pa), ``poisson`` nu, ``sphere_radius``
     R (m), ``viscosity`` eta (Pa s), ``force`` F (N), ``topography`` z_topo on the grid (m) or
@@ -241,52 +238,14 @@ class FilmEquations:
             r = r + adv
         return r, div_p - adv
 
-    # ---------------------------------------------------------------- local linearisation
-    def stiffness(self, k0):
-        """(a, b) of the local stiffness ``s(k) = a + b k^2 = (E*/4)(k0 + k^2/k0) >= E*|k|/2``,
-        equal at the wavenumber ``k0`` (1/m): Pa/m and Pa m."""
-        return self.contact_modulus * k0 / 4, self.contact_modulus / (4 * k0)
-
-    def crossover_wavenumber(self, h, dt):
-        """The wavenumber ``k_c = (2 / (dt M(h) E*))^(1/3)`` (1/m) at which a film of thickness h
-        relaxes elastically within the step, ``dt M E* k_c^3 / 2 = 1``: shorter waves are set
-        by the elastic term, longer ones by the film's own rate ``dh/dt``."""
-        return (2.0 / (dt * mobility(h, self.viscosity) * self.contact_modulus)) ** (1.0 / 3.0)
-
-    def local_stiffness(self, dpi, a):
-        """The coefficient ``c = max(a - Pi'(h), C_FLOOR a)`` (Pa/m) of the increment operator
-        (``a`` from stiffness).
-
-        ``a - Pi'`` follows the film's own stiffness where Pi is repulsive (pillar tops, dry
-        spots). Where the attractive Pi' exceeds a the film is unstable at the grid scale and
-        ``a - Pi'`` would make the increment operator indefinite: GMRES then ran to its
-        iteration limit in every fixed-point iteration (measured on a 33 mJ/m^2 defect). The
-        floor keeps it positive; the fixed point carries the rest, and the step size control
-        shortens steps whose growth it cannot follow.
-        """
-        return np.maximum(a - np.broadcast_to(dpi, self.grid.shape), C_FLOOR * a)
-
-    def increment_equation(self, dh, c, rhs, inv_dt, b):
-        """The FiPy increment operator, a local approximation of the step's Jacobian::
-
-            dh/dt + div(dh u) - div(M c grad dh) + div(M grad(b lap dh)) = -rhs,   u = -M'(h) grad p_f
-
-        with ``c - b lap`` (``s(k) = a + b k^2 >= E*|k|/2``) in place of the elastic stiffness
-        minus Pi' (c from local_stiffness, b from stiffness), and the mobility's own derivative
-        as a convection (upwind) by ``u``: in a thin contact it dominates the long waves (3 |grad p_f| / h
-        against E* k^2 / 2: ~300x at k = 1/a for a 0.1 um film under 145 kPa), and leaving it
-        out made longer steps diverge. The pressure the velocity is taken from is set by
-        set_pressure. dh, c, rhs: CellVariables; inv_dt a Variable."""
-        M = self.face_mobility
-        velocity = -mobility_derivative(self._h.faceValue, self.viscosity) * self._p.faceGrad
-        return (fipy.ImplicitSourceTerm(coeff=inv_dt, var=dh)
-                == fipy.DiffusionTerm(coeff=M * c.faceValue, var=dh)
-                - fipy.DiffusionTerm(coeff=(M, b), var=dh)
-                - fipy.UpwindConvectionTerm(coeff=velocity, var=dh)
-                - rhs)
+    # ---------------------------------------------------------------- linearisation
+    def mobility_velocity(self):
+        """The FiPy face velocity ``u = -M'(h) grad p_f`` at the thickness and pressure set
+        (set_thickness, set_pressure): the flux's derivative in h, ``d(-M grad p_f)/dh = u``."""
+        return -mobility_derivative(self._h.faceValue, self.viscosity) * self._p.faceGrad
 
     def set_pressure(self, p):
-        """Set the film pressure p_f (Pa) the increment operator's convection is taken from."""
+        """Set the film pressure p_f (Pa) that mobility_velocity is taken at."""
         self._p.setValue(self.grid.to_fipy(p))
 
     # ---------------------------------------------------------------- states

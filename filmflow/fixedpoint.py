@@ -7,7 +7,7 @@ residual R of paper eq 2 is exact at every iterate. Each iteration:
 
 1. R at (q, D);
 2. the increment. FiPy assembles, once per step (again when the film has moved by more than
-   ``reassemble`` in log h), the film form ``P dh = -R`` (FilmEquations.increment_equation:
+   ``reassemble`` in log h), the film form ``P dh = -R`` (filmflow.increments.FilmIncrement:
    the elastic stiffness replaced by the local ``s(k) = a + b k^2 >= E*|k|/2``, exact at the
    thin film's crossover wavenumber, FixedPoint.film_wavenumber) and, with the
    free half-space, the traction form ``dq/(a_q dt) - div(M grad dq) = -R`` (``1/a_q`` the
@@ -53,6 +53,8 @@ import fipy
 
 from .amg import AssembledSolver, LinearSolveError
 from .config import ResolutionWarning
+from .equations import mobility
+from .increments import FILM_FORM_CELLS, MAX_GMRES, FilmIncrement, crossover_wavenumber
 from .state import StepResult
 
 
@@ -157,7 +159,7 @@ class FixedPoint:
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-1,
                  traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
                  distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8,
-                 traction_fraction=1.0, film_form_cells=2.0, distributive_cells=4.0, distributive_cells_max=6.0,
+                 traction_fraction=1.0, film_form_cells=FILM_FORM_CELLS, distributive_cells=4.0, distributive_cells_max=6.0,
                  residual_factor=10.0, patch_fraction=1 / 64, stall_accept=STALL_ACCEPT):
         self.equations = equations
         self.tolerance = float(tolerance)
@@ -179,20 +181,9 @@ class FixedPoint:
         self.film_form_cells, self.distributive_cells = float(film_form_cells), float(distributive_cells)
         self.distributive_cells_max = float(distributive_cells_max)
         mesh = equations.grid.mesh
-        self._volumes = np.asarray(mesh.cellVolumes)
-        # film form: P dh = -R (the right-hand side -V R is set directly in the solve)
-        self._dh = fipy.CellVariable(mesh=mesh, name="dh")
-        self._dh.constrain(0.0, equations.grid.open_faces)
-        self._c = fipy.CellVariable(mesh=mesh, value=1.0)
-        self._inv_dt = fipy.Variable(1.0)
+        # the film form P dh = -R
+        self.film = FilmIncrement(equations, linear_tolerance)
         zero = fipy.CellVariable(mesh=mesh, value=0.0)
-        # energy-minimising prolongation smoothing: on the film form's fourth-order operator the
-        # default (Jacobi-smoothed) aggregation's GMRES count grows with the grid, energy
-        # smoothing's does not, for a slightly dearer setup (benchmarks/bench_amg.py)
-        self._b = 0.0  # the local stiffness's b of the assembled operator (FixedPoint._assemble)
-        self.linear = AssembledSolver(lambda: equations.increment_equation(self._dh, self._c, zero, self._inv_dt,
-                                                                           self._b),
-                                      self._dh, rtol=linear_tolerance, maxiter=200, smooth="energy")
         self.distributive = bool(distributive) and not equations.rigid and equations.operator_name == "free"
         if self.distributive:
             # traction form, for the thick film: dq/(a_q dt) - div(M grad dq) = -R
@@ -203,18 +194,24 @@ class FixedPoint:
                 return (fipy.ImplicitSourceTerm(coeff=self._inv_adt, var=self._dq)
                         == fipy.DiffusionTerm(coeff=equations.face_mobility, var=self._dq) - zero)
 
-            self.linear_q = AssembledSolver(traction_form, self._dq, rtol=linear_tolerance, maxiter=200)
+            self.linear_q = AssembledSolver(traction_form, self._dq, rtol=linear_tolerance, maxiter=MAX_GMRES)
         self.last_stats = {}
+
+    @property
+    def linear(self):
+        """The film form's AssembledSolver (``film.linear``)."""
+        return self.film.linear
 
     @property
     def linear_iterations(self):
         """GMRES iterations of every FiPy-assembled solve so far."""
         return self.linear.iterations + (self.linear_q.iterations if self.distributive else 0)
 
-    def _assemble(self, h, dpi, dt, p, distributive):
+    def assemble(self, h, dpi, dt, p, distributive):
+        """Assemble the increment operators at the iterate (thickness h, Pi'(h) ``dpi``, film
+        pressure p) for a step ``dt``: the film form, and with ``distributive`` the thin/thick
+        split and the traction form."""
         g, e = self.equations.grid, self.equations
-        e.set_thickness(h)
-        e.set_pressure(p)
         if distributive:
             # thin where the film's own rate dominates the elastic term, dt M E* k^3 / 2 < 1
             # (k below the crossover k_c), at the transition wavenumber k = pi / max(thin_cells
@@ -224,12 +221,9 @@ class FixedPoint:
             # the traction form, the thick film's model, is used where the elastic term sets the
             # rate and the iteration diverges or stalls (docs/numerics.md section 6 has the counts)
             k = np.pi / max(self.thin_cells * g.dx, self.thin_fraction * g.half_width)
-            self._thin = e.crossover_wavenumber(h, dt) > k
+            self._thin = self._crossover(h, dt) > k
             self._unit = None
-        a, self._b = e.stiffness(self.film_wavenumber(h, dt, distributive))
-        self._c.setValue(g.to_fipy(e.local_stiffness(dpi, a)))
-        self._inv_dt.setValue(1.0 / dt)
-        self.linear.assemble()
+        self.film.assemble(h, dpi, dt, p, self.film_wavenumber(h, dt, distributive))
         if distributive:
             # the traction form's local compliance 1/a_q = 4 / (E* k_q) at the domain's longest
             # wave k_q = pi / (traction_fraction L): never below the half-space's 2 / (E* k), so
@@ -264,13 +258,16 @@ class FixedPoint:
         # k_c itself, the fourth-order term b = E*/(4 k0) outgrows what the AMG preconditioner
         # handles. Hence k_c clipped to [pi/(distributive_cells_max dx), pi/(distributive_cells
         # dx)] (docs/numerics.md section 6 has the counts)
-        kc = self.equations.crossover_wavenumber(float(h[self._thin].min()), dt)
+        kc = self._crossover(float(h[self._thin].min()), dt)
         return float(np.clip(kc, np.pi / (self.distributive_cells_max * dx), finest))
+
+    def _crossover(self, h, dt):
+        e = self.equations
+        return crossover_wavenumber(mobility(h, e.viscosity), dt, e.contact_modulus)
 
     def increment(self, r):
         """The film-form increment dh, ``P dh = -r``, at the last assembled operator."""
-        g = self.equations.grid
-        return g.from_fipy(self.linear.solve(-self._volumes * g.to_fipy(r)))
+        return self.film.solve(r)
 
     def _distributive_increment(self, r):
         """The switched (distributive) increment (dh, dq, dD), in the spirit of Venner and
@@ -295,7 +292,7 @@ class FixedPoint:
         else:
             # all thick: the traction form everywhere, the load kept by the body's unit traction
             dqt, dDt, self._unit = np.zeros(g.shape), 0.0, e.unit_traction
-        dqh = g.from_fipy(self.linear_q.solve(-self._volumes * g.to_fipy(np.where(thin, 0.0, r)),
+        dqh = g.from_fipy(self.linear_q.solve(-self.film.volumes * g.to_fipy(np.where(thin, 0.0, r)),
                                               what="the traction-form increment"))
         dqh = np.where(thin, 0.0, dqh)
         # the load is kept through the thin cells' unit traction
@@ -384,7 +381,7 @@ class FixedPoint:
                 continue
             previous = (q, apex, residual)
             if h_assembled is None or np.max(np.abs(np.log(h / h_assembled))) > self.reassemble:
-                self._assemble(h, dpi, dt, p, distributive)
+                self.assemble(h, dpi, dt, p, distributive)
                 h_assembled = h.copy()
                 stats["assemblies"] += 1
             gmres_before = self.linear_iterations

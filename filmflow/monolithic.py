@@ -20,9 +20,9 @@ product ::
 
 (K applied matrix-free by FFT; the free traction by conjugate gradients), right-
 preconditioned by the block factorisation of ``[[A, j], [l^T, d]]``: A the FiPy local-
-stiffness film operator of CoupledFilm, ``dh/dt - div(M c grad dh) + div(M grad(b lap dh))``
-with ``c = FilmEquations.local_stiffness(Pi', a)`` (GMRES + pyamg: the fixed point's film-form
-increment, FixedPoint.increment, at the operator it assembles);
+stiffness film operator, ``dh/dt - div(M c grad dh) + div(M grad(b lap dh))`` with
+``c = increments.local_stiffness(Pi', a)`` (filmflow.increments.FilmIncrement, the fixed
+point's film form, applied as one AMG V-cycle);
 ``j = dR/dD``, ``l^T v = integral(K(1) v) / F`` (K symmetric), ``d = dL/dD`` and the scalar
 Schur complement ``d - l^T A^-1 j``. Forcing
 terms: Eisenstat-Walker (choice 2); a backtracking line search on the residual norm that
@@ -42,6 +42,7 @@ import scipy.sparse.linalg as spla
 from threadpoolctl import threadpool_limits
 
 from .equations import mobility_derivative
+from .increments import FILM_FORM_CELLS, FilmIncrement
 from .state import FilmState, StepResult
 
 
@@ -79,7 +80,9 @@ class MonolithicFilm:
             dmob = mobility_derivative(self._hv.faceValue, model.viscosity) * self._dhv.faceValue
             self._dmob_div = (dmob * self._pv.faceGrad).divergence
             self.equations = model.equations
-            self._increment = model.scheme
+            # the fixed point's film form, at the wavenumber it takes alone (increments.FILM_FORM_CELLS)
+            self._film = FilmIncrement(model.equations)
+            self._film_k0 = np.pi / (FILM_FORM_CELLS * g.dx)
             if model.operator_name == "free":
                 self._k1 = model.equations.unit_traction
 
@@ -162,16 +165,15 @@ class MonolithicFilm:
         return dr, dL
 
     def _local_solve(self, it, ctx, rhs):
-        """``A^-1 rhs`` with CoupledFilm's FiPy increment operator at the iterate."""
+        """``~A^-1 rhs`` with the film-form increment operator at the iterate."""
         # assembled once per Newton iteration (the iterate's mobility and Pi'), reused by
         # every preconditioner application of that iteration
         if ctx.get("assembled_for") is not it:
-            self._increment._assemble(it["h"], it["dpi"], ctx["dt"], it["p"], False)
+            self._film.assemble(it["h"], it["dpi"], ctx["dt"], it["p"], self._film_k0)
             ctx["assembled_for"] = it
-        # one V-cycle of the AMG hierarchy of FiPy's matrix: a fixed linear operator, as a
-        # preconditioner of (non-flexible) GMRES must be; an inner GMRES was 1.7-5x dearer
-        g, lin = self.model.grid, self._increment.linear
-        x = g.from_fipy(lin._precondition @ (self._increment._volumes * g.to_fipy(rhs)))
+        # one V-cycle, not an inner GMRES: the outer GMRES is not flexible, so its
+        # preconditioner must be a fixed linear operator
+        x = self._film.precondition(rhs)
         ctx["precon_iterations"] += 1
         ctx["precon_solves"] += 1
         return x

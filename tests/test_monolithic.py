@@ -193,7 +193,7 @@ def test_newton_converges_fast_under_wetting():
     # a 50 nm film under the Hertz load with a disjoining pressure (h* = 20 nm, spinodal 30 nm):
     # the repulsive branch stiffens the film where it is thinnest, which Newton's exact
     # Jacobian sees and the fixed point's local increment operator only approximates (its
-    # stiffness is floored, equations.C_FLOOR, so that it does not diverge here)
+    # stiffness is floored, increments.C_FLOOR, so that it does not diverge here)
     dis = DisjoiningPressure(0.022 * (1 - np.cos(np.radians(30))), 20e-9)
     seq, mono = soft(disjoining=dis), MonolithicFilm(soft(disjoining=dis))
     state = seq.hertz_state(0.05e-6)

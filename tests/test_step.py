@@ -90,9 +90,14 @@ def test_the_crossover_wavenumber_is_where_a_mode_relaxes_by_half_in_one_step():
     # a uniform film h over the half-space, linearised backward Euler: a thickness mode of
     # wavenumber k keeps 1 / (1 + dt M k^2 K(k)) of itself in one step, K(k) the elastic
     # stiffness of the mode, here from the periodic operator's traction of cos(k x)
-    e = soft().equations
+    from filmflow.equations import mobility as film_mobility
+    from filmflow.increments import crossover_wavenumber
+
+    def crossover(h, dt):
+        return crossover_wavenumber(film_mobility(h, ETA), dt, soft().contact_modulus)
+
     h, dt, waves = 80e-9, 3e-3, 5
-    kc = e.crossover_wavenumber(h, dt)
+    kc = crossover(h, dt)
     n, length = 64, 2 * np.pi * waves / kc
     op = elastic.PeriodicHalfSpace((n, n), (length, length), E, NU)
     x = (np.arange(n) + 0.5) * length / n
@@ -101,7 +106,7 @@ def test_the_crossover_wavenumber_is_where_a_mode_relaxes_by_half_in_one_step():
     mobility = h**3 / (12 * ETA)
     assert 1 / (1 + dt * mobility * kc**2 * stiffness) == pytest.approx(0.5, rel=1e-9)
     # a thicker film crosses over at longer waves, as M^(-1/3)
-    assert e.crossover_wavenumber(2 * h, dt) == pytest.approx(kc / 2, rel=1e-12)
+    assert crossover(2 * h, dt) == pytest.approx(kc / 2, rel=1e-12)
 
 
 def test_accepted_step_meets_the_tolerance_in_the_max_norm():
