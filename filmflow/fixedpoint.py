@@ -93,6 +93,51 @@ class Anderson:
         return x + f - self.dX[:, :m] @ gamma - self.dF[:, :m] @ gamma
 
 
+# The fixed point's tuning. The four a user sets are SolverConfig's keys (tolerance,
+# max_iterations, anderson_depth, linear_tolerance); the rest are FixedPoint's defaults, here
+# with the reason for each (the runs that chose them: docs/numerics.md sections 2 and 6).
+
+# Relative tolerance of the traction increments' conjugate gradients: an increment only has to
+# point the right way, the iteration corrects the rest.
+TRACTION_TOLERANCE = 1e-3
+# Largest |log(h / h_assembled)| before the increment operators are reassembled: they only
+# precondition, so one assembly (the dearest part of a loose solve) serves until the film moves.
+REASSEMBLE = 0.3
+# The largest cell's change, and the largest patch's residual, may be this multiple of their
+# RMS tolerance: the tests are RMS, this keeps a single cell from being far off.
+MAX_NORM_FACTOR = 100.0
+# The residual guard's tolerance as a multiple of the change's: the residual weighs an error
+# of wavenumber k by 1 + dt M E* k^3 / 2, so it reads a converged iterate's error larger.
+RESIDUAL_FACTOR = 10.0
+# The guard's patch, as a fraction of the half-width L: fixed in length, so that the guard
+# does not tighten with the grid (one cell up to 128^2 full cells).
+PATCH_FRACTION = 1 / 64
+# A residual this many times its best is divergence: the step is given up (then retried shorter).
+DIVERGE_FACTOR = 1e3
+# An update whose residual grew this many times over the last one overshot (the increment is a
+# local model of the Jacobian): it is taken back to BACKTRACK_FRACTION of the way, at most
+# MAX_BACKTRACKS times a step.
+BACKTRACK_GROWTH = 10.0
+BACKTRACK_FRACTION = 0.25
+MAX_BACKTRACKS = 4
+# The thin/thick split of the distributive increment is judged at the wavelength
+# max(THIN_CELLS dx, THIN_FRACTION L): a fixed length, so that the split does not change with
+# the grid, short enough that a dewetting contact's thin film counts as thin (assemble).
+THIN_CELLS = 4.0
+THIN_FRACTION = 1 / 8
+# The traction form's compliance is taken at k_q = pi / (TRACTION_FRACTION L), the domain's
+# longest wave: never below the half-space's, so no elastic mode is over-corrected.
+TRACTION_FRACTION = 1.0
+# In the distributive increment the film form's k0 follows the thin film's crossover, kept
+# within pi / (n dx) for n in [DISTRIBUTIVE_CELLS, DISTRIBUTIVE_CELLS_MAX]: finer over-stiffens
+# the waves near the crossover, coarser outgrows the AMG preconditioner (film_wavenumber).
+DISTRIBUTIVE_CELLS = 4.0
+DISTRIBUTIVE_CELLS_MAX = 6.0
+# The stall test: the contraction rate over the last STALL_WINDOW iterations must reach the
+# tolerance within the iterations left, with STALL_MARGIN to spare (a noisy rate is not a stall).
+STALL_WINDOW = 6
+STALL_MARGIN = 1.5
+
 # the traction form's penalty factor on the thin cells (dq = 0 there)
 PENALTY = 1e6
 
@@ -157,10 +202,12 @@ class FixedPoint:
     """
 
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-1,
-                 traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
-                 distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8,
-                 traction_fraction=1.0, film_form_cells=FILM_FORM_CELLS, distributive_cells=4.0, distributive_cells_max=6.0,
-                 residual_factor=10.0, patch_fraction=1 / 64, stall_accept=STALL_ACCEPT):
+                 traction_tolerance=TRACTION_TOLERANCE, reassemble=REASSEMBLE, max_norm_factor=MAX_NORM_FACTOR,
+                 diverge_factor=DIVERGE_FACTOR, distributive=True, backtrack_growth=BACKTRACK_GROWTH,
+                 thin_cells=THIN_CELLS, thin_fraction=THIN_FRACTION, traction_fraction=TRACTION_FRACTION,
+                 film_form_cells=FILM_FORM_CELLS, distributive_cells=DISTRIBUTIVE_CELLS,
+                 distributive_cells_max=DISTRIBUTIVE_CELLS_MAX, residual_factor=RESIDUAL_FACTOR,
+                 patch_fraction=PATCH_FRACTION, stall_accept=STALL_ACCEPT):
         self.equations = equations
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
@@ -370,12 +417,12 @@ class FixedPoint:
             # the guard: the relative mass balance of patches of a fixed size
             patched = patch_balance(r_dt, h, self._patch)
             guard, largest = _rms(patched), float(np.max(np.abs(patched)))
-            if previous is not None and residual > self.backtrack_growth * previous[2] and stats["backtracks"] < 4:
+            if previous is not None and residual > self.backtrack_growth * previous[2] and stats["backtracks"] < MAX_BACKTRACKS:
                 # the update overshot (the increment operator is a local model of the
                 # Jacobian): go back three quarters of the way, restart the mixing
                 stats["backtracks"] += 1
                 q0, apex0 = previous[0], previous[1]
-                q, apex = q0 + 0.25 * (q - q0), apex0 + 0.25 * (apex - apex0)
+                q, apex = q0 + BACKTRACK_FRACTION * (q - q0), apex0 + BACKTRACK_FRACTION * (apex - apex0)
                 h, w = e.thickness(q, apex)
                 mixer = Anderson(self.anderson_depth)
                 continue
@@ -444,7 +491,7 @@ class FixedPoint:
         return stall(f"fixed point did not converge in {self.max_iterations} iterations "
                      f"(residual {history[-1]:.2e} > tolerance {self.tolerance:.1e})", self.max_iterations)
 
-    def _doomed(self, history, window=6, margin=1.5):
+    def _doomed(self, history, window=STALL_WINDOW, margin=STALL_MARGIN):
         """Why the step cannot converge in its remaining iterations, or "" (rate over ``window``)."""
         n = len(history)
         if n < 2 * window:
