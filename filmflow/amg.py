@@ -44,7 +44,7 @@ class AssembledSolver:
     in at most ``maxiter`` iterations and raises LinearSolveError if it does not get there.
     Inside a nonlinear step the operator is a preconditioner of a defect correction, so it is
     assembled once per step (or when the iterate has moved far) and reused: FiPy's assembly
-    was ~60% of a loosely converged solve. ``preconditioner``: one V-cycle of the hierarchy
+    costs more than a loosely converged solve. ``preconditioner``: one V-cycle of the hierarchy
     (a scipy LinearOperator). Counters: ``assemblies``, ``solves``, ``iterations`` (total
     GMRES), ``last_iterations``.
     """
@@ -74,8 +74,9 @@ class AssembledSolver:
         self.equation.cacheRHSvector()
         self.equation.justResidualVector(var=self.var, solver=self._holder)
         # copy: FiPy reassembles its cached matrix in place. Canonical (sorted) indices: FiPy's film
-        # form comes unsorted, and pyamg's aggregation setup then spent 12.5 s of 16 in scipy's
-        # bsr sum_duplicates at the paper's scale (640^2 cells; 2.7 s sorted, the sort 0.1 s)
+        # form comes unsorted, and pyamg's aggregation setup then sorts it again and again inside
+        # scipy's bsr sum_duplicates, which dominated the setup at the paper's scale; sorted once
+        # here it costs a small fraction of the setup
         self.matrix = self.equation.matrix.matrix.tocsr(copy=True)
         self.matrix.sum_duplicates()
         self.rhs = np.array(self.equation.RHSvector, dtype=float)
