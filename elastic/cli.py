@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from . import _checks, reference, unitcell
+from . import constants, reference, unitcell, validation
 from .operators import FreeHalfSpace
 
 
@@ -28,11 +28,11 @@ def _check_demo(args):
         raise ValueError(f"--cells must be an even integer in [{lo}, {hi}] (the contact diameter spans "
                          f"cells/2), got {args.cells}")
     for option, value in (("--width", args.width), ("--young", args.young), ("--sphere-radius", args.sphere_radius)):
-        _checks.positive(option, value)
+        validation.positive(option, value)
     if not -1 < args.poisson <= 0.5:
         raise ValueError(f"--poisson must lie in (-1, 0.5], got {args.poisson!r}")
     if args.out:
-        _checks.output_dir("--out", args.out)
+        validation.output_dir("--out", args.out)
 
 
 def _demo(args):
@@ -80,8 +80,10 @@ def _add_demo(sub):
     p.add_argument("--cells", type=int, default=256,
                    help=f"grid cells per side, even, in [{DEMO_CELLS[0]}, {DEMO_CELLS[1]}] (default 256)")
     p.add_argument("--width", type=float, default=1e-3, help="domain side in m (default 1e-3)")
-    p.add_argument("--young", type=float, default=1.365e6, help="Young's modulus E in Pa (default 1.365e6)")
-    p.add_argument("--poisson", type=float, default=0.499, help="Poisson ratio (default 0.499)")
+    p.add_argument("--young", type=float, default=constants.YOUNG,
+                   help="Young's modulus E in Pa (default: the paper's, %(default)g)")
+    p.add_argument("--poisson", type=float, default=constants.POISSON,
+                   help="Poisson ratio (default: the paper's, %(default)g)")
     p.add_argument("--sphere-radius", type=float, default=2e-3, help="sphere radius R in m (default 2e-3)")
     p.add_argument("--out", help="directory for the figure")
     p.set_defaults(func=_demo)
@@ -172,7 +174,7 @@ def _figures(args):
     """Paper Figs 9 and 10 as PNGs in ``args.out``."""
     from matplotlib.figure import Figure  # no pyplot, no backend switch
 
-    out = _checks.output_dir("--out", args.out)
+    out = validation.output_dir("--out", args.out)
     out.mkdir(parents=True, exist_ok=True)
     um = 1e6
     pressure = 1e5

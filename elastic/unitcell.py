@@ -22,14 +22,14 @@ import math
 import numpy as np
 import scipy.optimize
 
-from . import _checks
+from . import constants, validation
 from .contact import solve_contact
 from .operators import BondedLayer, PeriodicHalfSpace
 from .topography import check_pillars, periodic_cell
 
-#: The paper's parameters (r_p, h_p, s_p in m; E in Pa; C_f in Pa m^-3/2).
-PAPER = {"radius": 3.5e-6, "height": 1e-6, "edge_width": 2.5e-6, "young": 1.365e6, "poisson": 0.499,
-         "stiffness": 1e17}
+#: The paper's parameters (r_p, h_p, s_p in m; E in Pa; C_f in Pa m^-3/2; elastic.constants).
+PAPER = {"radius": constants.PILLAR_RADIUS, "height": constants.PILLAR_HEIGHT, "edge_width": constants.PILLAR_EDGE,
+         "young": constants.YOUNG, "poisson": constants.POISSON, "stiffness": constants.CONTACT_STIFFNESS}
 
 #: Minimum number of grid cells across the resolved length (s_p, or r_p for sharp pillars).
 MIN_CELLS_ACROSS = 4
@@ -150,7 +150,7 @@ def solve_unitcell(*, period, pressure, radius=PAPER["radius"], height=PAPER["he
     period, radius, height, edge_width = check_pillars(period, radius, height, edge_width)
     if period == math.inf:
         raise ValueError("period must be finite for a unit cell, got inf")
-    pressure = _checks.positive("pressure", pressure)
+    pressure = validation.positive("pressure", pressure)
     if contact not in ("hard", "penalty"):
         raise ValueError(f"contact must be 'hard' or 'penalty', got {contact!r}")
     if cells is None:
@@ -243,7 +243,7 @@ def critical_forces(*, period, radius=PAPER["radius"], height=PAPER["height"], y
     if height == math.inf:
         raise ValueError("height must be finite for critical forces (with height=inf the base plane "
                          "is never reached)")
-    rtol = _checks.positive("rtol", rtol)
+    rtol = validation.positive("rtol", rtol)
     kw = dict(period=period, radius=radius, height=height, young=young, poisson=poisson, contact=contact,
               stiffness=stiffness, thickness=thickness, cells=cells, edge_width=edge_width)
     state = {"initial": None, "solves": 0}

@@ -23,6 +23,7 @@ energetics at the paper's scale (docs/calibration.md).
 """
 
 import math
+import warnings
 
 import fipy
 import numpy as np
@@ -33,6 +34,7 @@ from threadpoolctl import threadpool_limits
 from elastic import reference as ref
 from elastic.axisymmetric import AxisymmetricHalfSpace
 
+from .config import ResolutionWarning
 from .diagnostics import COLUMNS, contact_radius, dry_threshold
 from .equations import mobility, mobility_derivative
 from .state import FilmState, StepResult
@@ -136,10 +138,6 @@ class AxisymmetricFilm:
         if config.domain.symmetry != "axisymmetric":
             raise ValueError(f"AxisymmetricFilm needs domain.symmetry = 'axisymmetric', got "
                              f"{config.domain.symmetry!r}")
-        import warnings
-
-        from .coupling import ResolutionWarning
-
         for message in config.warnings():
             warnings.warn(message, ResolutionWarning, stacklevel=2)
         e, d = config.elastomer, config.domain
@@ -190,10 +188,7 @@ class AxisymmetricFilm:
     def hertz_state(self, film_thickness):
         """The Hertz contact under the load over a uniform film ``film_thickness`` (m), as
         filmflow.coupling.CoupledFilm.hertz_state."""
-        R, Es, r = self.sphere_radius, self.contact_modulus, self.grid.r
-        a = ref.hertz_contact_radius(self.force, R, Es)
-        p0 = ref.hertz_peak_pressure(a, R, Es)
-        gap = r**2 / (2 * R) - a**2 / R + ref.hertz_displacement(r, p0, a, Es)
+        gap = ref.hertz_gap(self.grid.r, self.force, self.sphere_radius, self.contact_modulus)
         return self.state_from_thickness(film_thickness + np.maximum(gap, 0.0), 0.0)
 
     def undeformed_state(self, initial_gap):

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._version import version
 from .diagnostics import dewetting_summary, edge_time, model_diagnostics
 from .io import deferred_signals, kept_interrupts
 from .stepcontrol import StepController
@@ -159,7 +160,10 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
     from instead of the initial state (the writer then already holds its rows).
     Returns a RunSummary; raises RunError (carrying the summary) on failure.
     """
-    cfg = model.config
+    cfg = getattr(model, "config", None)
+    if cfg is None:
+        raise ValueError(f"driver.run needs a model with its configuration (model.config, for the end time, "
+                         f"the steps and the output): build it with {type(model).__name__}.from_config(config)")
     T = cfg.time
     control = controller_for(cfg) if control is None else control
     t_wall = _time.perf_counter()
@@ -172,13 +176,11 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
     def save_checkpoint():
         if writer is None or not hasattr(writer, "write_checkpoint"):
             return
-        from . import __version__
-
         writer.write_checkpoint({
             "state": summary.final_state, "controller": control.state_dict(),
             "driver": {"dt": dt, "retries": retries}, "steps": summary.steps, "rejected": summary.rejected,
             "iterations": summary.iterations, "outflow": outflow, "rows": summary.rows,
-            "snapshots": summary.snapshots, "config": cfg, "version": __version__,
+            "snapshots": summary.snapshots, "config": cfg, "version": version(),
             "rejections": summary.rejections, "wall_time": wall_before + _time.perf_counter() - t_wall})
 
     def snapshot(state, index):

@@ -7,7 +7,7 @@ residual R of paper eq 2 is exact at every iterate. Each iteration:
 
 1. R at (q, D);
 2. the increment. FiPy assembles, once per step (again when the film has moved by more than
-   ``reassemble`` in log h), the film form ``P dh = -R`` (FilmEquations.increment_equation:
+   ``reassemble`` in log h), the film form ``P dh = -R`` (filmflow.increments.FilmIncrement:
    the elastic stiffness replaced by the local ``s(k) = a + b k^2 >= E*|k|/2``, exact at the
    thin film's crossover wavenumber, FixedPoint.film_wavenumber) and, with the
    free half-space, the traction form ``dq/(a_q dt) - div(M grad dq) = -R`` (``1/a_q`` the
@@ -52,6 +52,9 @@ import numpy as np
 import fipy
 
 from .amg import AssembledSolver, LinearSolveError
+from .config import ResolutionWarning
+from .equations import mobility
+from .increments import FILM_FORM_CELLS, MAX_GMRES, FilmIncrement, crossover_wavenumber
 from .state import StepResult
 
 
@@ -61,8 +64,8 @@ class Anderson:
 
     The differences of successive iterates are kept as columns of preallocated arrays, the
     oldest overwritten (the least squares does not depend on the columns' order), and the
-    least squares is solved by pivoted QR: stacking the history anew in every iteration and
-    the SVD-based solver were 10% of a 512^2 dewetting iteration (measured)."""
+    least squares is solved by pivoted QR: the history is not copied in every iteration, and
+    QR is cheaper than the SVD on these tall, well-conditioned systems."""
 
     def __init__(self, depth):
         self.depth = depth
@@ -89,6 +92,51 @@ class Anderson:
         gamma = scipy.linalg.lstsq(self.dW[:, :m], fw, lapack_driver="gelsy", check_finite=False)[0]
         return x + f - self.dX[:, :m] @ gamma - self.dF[:, :m] @ gamma
 
+
+# The fixed point's tuning. The four a user sets are SolverConfig's keys (tolerance,
+# max_iterations, anderson_depth, linear_tolerance); the rest are FixedPoint's defaults, here
+# with the reason for each (the runs that chose them: docs/numerics.md sections 2 and 6).
+
+# Relative tolerance of the traction increments' conjugate gradients: an increment only has to
+# point the right way, the iteration corrects the rest.
+TRACTION_TOLERANCE = 1e-3
+# Largest |log(h / h_assembled)| before the increment operators are reassembled: they only
+# precondition, so one assembly (the dearest part of a loose solve) serves until the film moves.
+REASSEMBLE = 0.3
+# The largest cell's change, and the largest patch's residual, may be this multiple of their
+# RMS tolerance: the tests are RMS, this keeps a single cell from being far off.
+MAX_NORM_FACTOR = 100.0
+# The residual guard's tolerance as a multiple of the change's: the residual weighs an error
+# of wavenumber k by 1 + dt M E* k^3 / 2, so it reads a converged iterate's error larger.
+RESIDUAL_FACTOR = 10.0
+# The guard's patch, as a fraction of the half-width L: fixed in length, so that the guard
+# does not tighten with the grid (one cell up to 128^2 full cells).
+PATCH_FRACTION = 1 / 64
+# A residual this many times its best is divergence: the step is given up (then retried shorter).
+DIVERGE_FACTOR = 1e3
+# An update whose residual grew this many times over the last one overshot (the increment is a
+# local model of the Jacobian): it is taken back to BACKTRACK_FRACTION of the way, at most
+# MAX_BACKTRACKS times a step.
+BACKTRACK_GROWTH = 10.0
+BACKTRACK_FRACTION = 0.25
+MAX_BACKTRACKS = 4
+# The thin/thick split of the distributive increment is judged at the wavelength
+# max(THIN_CELLS dx, THIN_FRACTION L): a fixed length, so that the split does not change with
+# the grid, short enough that a dewetting contact's thin film counts as thin (assemble).
+THIN_CELLS = 4.0
+THIN_FRACTION = 1 / 8
+# The traction form's compliance is taken at k_q = pi / (TRACTION_FRACTION L), the domain's
+# longest wave: never below the half-space's, so no elastic mode is over-corrected.
+TRACTION_FRACTION = 1.0
+# In the distributive increment the film form's k0 follows the thin film's crossover, kept
+# within pi / (n dx) for n in [DISTRIBUTIVE_CELLS, DISTRIBUTIVE_CELLS_MAX]: finer over-stiffens
+# the waves near the crossover, coarser outgrows the AMG preconditioner (film_wavenumber).
+DISTRIBUTIVE_CELLS = 4.0
+DISTRIBUTIVE_CELLS_MAX = 6.0
+# The stall test: the contraction rate over the last STALL_WINDOW iterations must reach the
+# tolerance within the iterations left, with STALL_MARGIN to spare (a noisy rate is not a stall).
+STALL_WINDOW = 6
+STALL_MARGIN = 1.5
 
 # the traction form's penalty factor on the thin cells (dq = 0 there)
 PENALTY = 1e6
@@ -154,10 +202,12 @@ class FixedPoint:
     """
 
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-1,
-                 traction_tolerance=1e-3, reassemble=0.3, max_norm_factor=100.0, diverge_factor=1e3,
-                 distributive=True, backtrack_growth=10.0, thin_cells=4.0, thin_fraction=1 / 8,
-                 traction_fraction=1.0, film_form_cells=2.0, distributive_cells=4.0, distributive_cells_max=6.0,
-                 residual_factor=10.0, patch_fraction=1 / 64, stall_accept=STALL_ACCEPT):
+                 traction_tolerance=TRACTION_TOLERANCE, reassemble=REASSEMBLE, max_norm_factor=MAX_NORM_FACTOR,
+                 diverge_factor=DIVERGE_FACTOR, distributive=True, backtrack_growth=BACKTRACK_GROWTH,
+                 thin_cells=THIN_CELLS, thin_fraction=THIN_FRACTION, traction_fraction=TRACTION_FRACTION,
+                 film_form_cells=FILM_FORM_CELLS, distributive_cells=DISTRIBUTIVE_CELLS,
+                 distributive_cells_max=DISTRIBUTIVE_CELLS_MAX, residual_factor=RESIDUAL_FACTOR,
+                 patch_fraction=PATCH_FRACTION, stall_accept=STALL_ACCEPT):
         self.equations = equations
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
@@ -178,21 +228,9 @@ class FixedPoint:
         self.film_form_cells, self.distributive_cells = float(film_form_cells), float(distributive_cells)
         self.distributive_cells_max = float(distributive_cells_max)
         mesh = equations.grid.mesh
-        self._volumes = np.asarray(mesh.cellVolumes)
-        # film form: P dh = -R (the right-hand side -V R is set directly in the solve)
-        self._dh = fipy.CellVariable(mesh=mesh, name="dh")
-        self._dh.constrain(0.0, equations.grid.open_faces)
-        self._c = fipy.CellVariable(mesh=mesh, value=1.0)
-        self._inv_dt = fipy.Variable(1.0)
+        # the film form P dh = -R
+        self.film = FilmIncrement(equations, linear_tolerance)
         zero = fipy.CellVariable(mesh=mesh, value=0.0)
-        # energy-minimising prolongation smoothing: on the film form's fourth-order operator the
-        # default (Jacobi-smoothed) aggregation took 11 / 20 / 25 GMRES iterations at 128^2 /
-        # 256^2 / 640^2 solved cells, growing with the grid; energy smoothing 6 / 10 / 9, the
-        # solve 2.5x faster at 640^2 for a 6% dearer setup (benchmarks/bench_amg.py)
-        self._b = 0.0  # the local stiffness's b of the assembled operator (FixedPoint._assemble)
-        self.linear = AssembledSolver(lambda: equations.increment_equation(self._dh, self._c, zero, self._inv_dt,
-                                                                           self._b),
-                                      self._dh, rtol=linear_tolerance, maxiter=200, smooth="energy")
         self.distributive = bool(distributive) and not equations.rigid and equations.operator_name == "free"
         if self.distributive:
             # traction form, for the thick film: dq/(a_q dt) - div(M grad dq) = -R
@@ -203,35 +241,36 @@ class FixedPoint:
                 return (fipy.ImplicitSourceTerm(coeff=self._inv_adt, var=self._dq)
                         == fipy.DiffusionTerm(coeff=equations.face_mobility, var=self._dq) - zero)
 
-            self.linear_q = AssembledSolver(traction_form, self._dq, rtol=linear_tolerance, maxiter=200)
+            self.linear_q = AssembledSolver(traction_form, self._dq, rtol=linear_tolerance, maxiter=MAX_GMRES)
         self.last_stats = {}
+
+    @property
+    def linear(self):
+        """The film form's AssembledSolver (``film.linear``)."""
+        return self.film.linear
 
     @property
     def linear_iterations(self):
         """GMRES iterations of every FiPy-assembled solve so far."""
         return self.linear.iterations + (self.linear_q.iterations if self.distributive else 0)
 
-    def _assemble(self, h, dpi, dt, p, distributive):
+    def assemble(self, h, dpi, dt, p, distributive):
+        """Assemble the increment operators at the iterate (thickness h, Pi'(h) ``dpi``, film
+        pressure p) for a step ``dt``: the film form, and with ``distributive`` the thin/thick
+        split and the traction form."""
         g, e = self.equations.grid, self.equations
-        e.set_thickness(h)
-        e.set_pressure(p)
         if distributive:
             # thin where the film's own rate dominates the elastic term, dt M E* k^3 / 2 < 1
             # (k below the crossover k_c), at the transition wavenumber k = pi / max(thin_cells
-            # dx, thin_fraction L). Judged at the grid scale the thin set shrank under
-            # refinement, and at 256 and 512 cells steps of 0.1 s stalled that converged in 14
-            # and 22 iterations with the transition at a fixed length. At L/16 a dewetting
-            # contact's whole thin film (60-300 nm) counted as thick and most steps diverged or
-            # stalled and fell back to the film form (42 and 33 iterations per step at 128^2 and
-            # 256^2); at L/8: 12 and 19, no fallback (squeeze: 7, 9, 16 at 128^2, 256^2, 512^2
-            # against 10, 10, 13 at L/16)
+            # dx, thin_fraction L). A fixed length, not the grid scale: judged at the grid scale
+            # the thin set would shrink under refinement and the scheme change with the grid.
+            # Not too long (L/8): a dewetting contact's whole thin film must count as thin, or
+            # the traction form, the thick film's model, is used where the elastic term sets the
+            # rate and the iteration diverges or stalls (docs/numerics.md section 6 has the counts)
             k = np.pi / max(self.thin_cells * g.dx, self.thin_fraction * g.half_width)
-            self._thin = e.crossover_wavenumber(h, dt) > k
+            self._thin = self._crossover(h, dt) > k
             self._unit = None
-        a, self._b = e.stiffness(self.film_wavenumber(h, dt, distributive))
-        self._c.setValue(g.to_fipy(e.local_stiffness(dpi, a)))
-        self._inv_dt.setValue(1.0 / dt)
-        self.linear.assemble()
+        self.film.assemble(h, dpi, dt, p, self.film_wavenumber(h, dt, distributive))
         if distributive:
             # the traction form's local compliance 1/a_q = 4 / (E* k_q) at the domain's longest
             # wave k_q = pi / (traction_fraction L): never below the half-space's 2 / (E* k), so
@@ -253,29 +292,29 @@ class FixedPoint:
         kept within ``[pi / (distributive_cells_max dx), pi / (distributive_cells dx)]``."""
         dx = self.equations.grid.dx
         if not distributive:
-            # alone, the film form is best at n = 2 (21 iterations per step at 64 and 128 cells,
-            # 32 at 256; n = 4: 27, 45, > 120)
+            # alone, the film form is made exact near the grid scale: the elastic term's rate
+            # grows as k^3, so the grid's shortest waves are the stiffest it must correct
+            # (the counts against other n: docs/numerics.md section 6)
             return np.pi / (self.film_form_cells * dx)
         finest = np.pi / (self.distributive_cells * dx)
         if not self._thin.any():
             return finest
         # On the thin cells the elastic term sets the rate of the waves from k_c to the grid's
-        # pi/dx. Exact at the grid's pi/(4 dx) (the best fixed n: dewetting 10.3 / 11.5 / 12.6
-        # iterations per step at 128^2 / 256^2 / 512^2 against 10.6 / 12.6 / 16.8 at n = 2, before
-        # the patch guard), s over-stiffened the waves near k_c by k0 / (2 k_c), a factor that
-        # doubles with every refinement: the dewetting phase took 8.0 / 7.6 / 8.5 / 10.9
-        # iterations per step at 128^2 ... 1024^2 full cells (k_c ~ pi/(16 dx) at 1024^2). At
-        # k_c the fourth-order term b = E*/(4 k0) outgrows the AMG: film-form GMRES per solve at
-        # 1024^2 4.8 (n = 4), 8.8 (n = 6), 20 (n = 8), 94 (k_c, rejected steps); pyamg's linear
-        # candidates (B = 1, x, y, which the fourth-order term does not see) took it to 3.9 at
-        # n = 8 but made the setup 3.7x dearer, and the step slower
-        kc = self.equations.crossover_wavenumber(float(h[self._thin].min()), dt)
+        # pi/dx. Made exact at a fixed fraction of the grid's pi/dx, s over-stiffens the waves
+        # near k_c by k0 / (2 k_c), a factor that doubles with every refinement; made exact at
+        # k_c itself, the fourth-order term b = E*/(4 k0) outgrows what the AMG preconditioner
+        # handles. Hence k_c clipped to [pi/(distributive_cells_max dx), pi/(distributive_cells
+        # dx)] (docs/numerics.md section 6 has the counts)
+        kc = self._crossover(float(h[self._thin].min()), dt)
         return float(np.clip(kc, np.pi / (self.distributive_cells_max * dx), finest))
+
+    def _crossover(self, h, dt):
+        e = self.equations
+        return crossover_wavenumber(mobility(h, e.viscosity), dt, e.contact_modulus)
 
     def increment(self, r):
         """The film-form increment dh, ``P dh = -r``, at the last assembled operator."""
-        g = self.equations.grid
-        return g.from_fipy(self.linear.solve(-self._volumes * g.to_fipy(r)))
+        return self.film.solve(r)
 
     def _distributive_increment(self, r):
         """The switched (distributive) increment (dh, dq, dD), in the spirit of Venner and
@@ -285,10 +324,10 @@ class FixedPoint:
         traction form gives dq. The surface of the thick film then follows the contact's
         deformation, as it must, instead of being held in place by a traction the liquid there
         cannot carry (with the film form alone, that traction made a first iterate whose
-        residual in the outer film was 1e3-1e4 times the starting one). A traction carried by
-        the thin cells alone that makes dh exactly there (the scheme before commit 7c41956) is
-        a flat-punch problem, singular at the support's edge: its spike at the thin/thick
-        interface held the largest residual there and grew sharper with the grid."""
+        residual in the outer film was 1e3-1e4 times the starting one). The thin cells' traction
+        is the whole surface's K(dh - dD) kept there, not a traction carried by the thin cells
+        alone that makes dh exactly there: that is a flat-punch problem, singular at the
+        support's edge, whose spike at the thin/thick interface grows sharper with the grid."""
         e, g = self.equations, self.equations.grid
         thin = self._thin
         if thin.any():
@@ -300,7 +339,7 @@ class FixedPoint:
         else:
             # all thick: the traction form everywhere, the load kept by the body's unit traction
             dqt, dDt, self._unit = np.zeros(g.shape), 0.0, e.unit_traction
-        dqh = g.from_fipy(self.linear_q.solve(-self._volumes * g.to_fipy(np.where(thin, 0.0, r)),
+        dqh = g.from_fipy(self.linear_q.solve(-self.film.volumes * g.to_fipy(np.where(thin, 0.0, r)),
                                               what="the traction-form increment"))
         dqh = np.where(thin, 0.0, dqh)
         # the load is kept through the thin cells' unit traction
@@ -315,9 +354,8 @@ class FixedPoint:
         increment first; if its linear solve fails, or it diverges, the film form (slower).
         A stalled distributive iteration is returned as it is: the step is retried shorter,
         unless it came within STALL_ACCEPT of the tolerance (then it is returned converged).
-        The film form after a stall rescued none of 13 stalled steps of the paper-scale
-        d_p = 25 um case (it stalled or diverged too, ~10% of the run's iterations) and none
-        in the test suite."""
+        No film-form retry after a stall: a stall is the step being too long, which the film
+        form (the slower iteration) does not change; a shorter step does."""
         result = self._iterate(state, dt, guess, self.distributive)
         if result.converged or not self.distributive or result.stalled:
             return result
@@ -379,18 +417,18 @@ class FixedPoint:
             # the guard: the relative mass balance of patches of a fixed size
             patched = patch_balance(r_dt, h, self._patch)
             guard, largest = _rms(patched), float(np.max(np.abs(patched)))
-            if previous is not None and residual > self.backtrack_growth * previous[2] and stats["backtracks"] < 4:
+            if previous is not None and residual > self.backtrack_growth * previous[2] and stats["backtracks"] < MAX_BACKTRACKS:
                 # the update overshot (the increment operator is a local model of the
                 # Jacobian): go back three quarters of the way, restart the mixing
                 stats["backtracks"] += 1
                 q0, apex0 = previous[0], previous[1]
-                q, apex = q0 + 0.25 * (q - q0), apex0 + 0.25 * (apex - apex0)
+                q, apex = q0 + BACKTRACK_FRACTION * (q - q0), apex0 + BACKTRACK_FRACTION * (apex - apex0)
                 h, w = e.thickness(q, apex)
                 mixer = Anderson(self.anderson_depth)
                 continue
             previous = (q, apex, residual)
             if h_assembled is None or np.max(np.abs(np.log(h / h_assembled))) > self.reassemble:
-                self._assemble(h, dpi, dt, p, distributive)
+                self.assemble(h, dpi, dt, p, distributive)
                 h_assembled = h.copy()
                 stats["assemblies"] += 1
             gmres_before = self.linear_iterations
@@ -453,7 +491,7 @@ class FixedPoint:
         return stall(f"fixed point did not converge in {self.max_iterations} iterations "
                      f"(residual {history[-1]:.2e} > tolerance {self.tolerance:.1e})", self.max_iterations)
 
-    def _doomed(self, history, window=6, margin=1.5):
+    def _doomed(self, history, window=STALL_WINDOW, margin=STALL_MARGIN):
         """Why the step cannot converge in its remaining iterations, or "" (rate over ``window``)."""
         n = len(history)
         if n < 2 * window:
@@ -508,8 +546,6 @@ class RigidSecant:
         e = self.equations
         zone = math.sqrt(2 * e.sphere_radius * max(apex - self.ceiling, 0.0))
         if not self._warned and zone < self.min_cells * e.grid.dx:
-            from .coupling import ResolutionWarning
-
             self._warned = True
             warnings.warn(f"the rigid sphere's contact zone sqrt(2 R D) = {zone:.3g} m spans fewer than "
                           f"{self.min_cells} cells (dx = {e.grid.dx:.3g} m): the squeeze is under-resolved",

@@ -12,12 +12,12 @@ Arrays use axis 0 = x (``a[i, j]`` at ``(x[i], y[j])``); FiPy numbers cells x-fa
 import numpy as np
 import fipy
 
-from elastic import _checks
+from elastic import validation
 
 
 class FilmGrid:
     def __init__(self, half_width, cells, symmetry="none"):
-        self.half_width = _checks.positive("domain.half_width", half_width)
+        self.half_width = validation.positive("domain.half_width", half_width)
         if int(cells) != cells or cells < 4 or cells % 2:
             raise ValueError(f"domain.cells must be an even integer >= 4, got {cells!r}")
         if symmetry not in ("none", "quarter"):
@@ -38,8 +38,8 @@ class FilmGrid:
         m = self.mesh
         self.open_faces = m.exteriorFaces if symmetry == "none" else (m.facesRight | m.facesTop)
         self.mirror_faces = None if symmetry == "none" else (m.facesLeft | m.facesBottom)
-        # the mirror planes' face masks as arrays: FiPy rebuilds facesLeft/facesBottom on every
-        # access (4% of a dewetting step at 512^2, measured)
+        # the mirror planes' face masks as arrays, built once: FiPy rebuilds facesLeft and
+        # facesBottom on every access, and the residual reads them in every iteration
         self.faces_left = None if symmetry == "none" else np.asarray(m.facesLeft.value)
         self.faces_bottom = None if symmetry == "none" else np.asarray(m.facesBottom.value)
         # the full square the elastic operator sees

@@ -25,7 +25,11 @@ configuration is reused, so the three figures share their runs, and a killed cas
 
 import math
 
+from elastic import reference as ref
+
 from .config import Config
+from .constants import (CONTACT_ANGLE, CONTACT_OVER_RADIUS, DEFECT_CONTACT_ANGLE, DEFECT_RADIUS, PILLAR_HEIGHT,
+                        PILLAR_RADIUS, POISSON, SURFACE_TENSION, VISCOSITY, YOUNG)
 
 PERIODS = (15e-6, 20e-6, 22e-6, 25e-6, 50e-6, 100e-6, math.inf)
 """Pillar periods d_p (m) of the paper's simulations; inf is the flat substrate."""
@@ -37,9 +41,6 @@ FIGURE_PERIODS = {5: PERIODS[:-1], 7: PERIODS, 8: PERIODS[:-1]}
 # (a = 40 um: with the former isotherm the spot joined the contact's dried rim at r_cl_axis = 7-22 um)
 FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "medium": (10, 20, 30, 40, 60), "small": (6, 8, 10, 15, 20)}
 
-# a/R of the paper (a = 250 um, R = 2 mm): keeps p0 = 2 E* a / (pi R) = 145 kPa at any a
-CONTACT_OVER_RADIUS = 0.125
-
 # The wetting energetics of every setting: spreading energy W (J/m^2; 0 = gamma_L (1 - cos 30 deg)),
 # the exponents (n, m) of Pi and the precursor h* (m). The paper does not give them; they are
 # chosen by the criteria of docs/calibration.md (with the former (3, 2) the spot at a = 250 um did
@@ -49,19 +50,13 @@ ISOTHERM = {"adhesion_energy": 0.0, "exponents": (4.0, 3.0), "precursor": 50e-9}
 
 SETTINGS = {
     # contact radius a (m), pillar edge s_p (m), cell size (m), end time (s) (a dict setting may
-    # also give adhesion_energy, exponents and precursor in place of ISOTHERM's),
-    # largest step (s; at 0.05 the full d_p = 25 um case sat at the cap from t = 0.48 s with a
-    # local error of 2.5e-5 against the tolerance 1e-3; at 1.0 the error control set 0.1-0.2 s
-    # steps until nucleation at 2.03 s and 0.01-0.7 s after it; the small cases never reach the
-    # cap), the film increment's GMRES tolerance (1e-1, the Config default: at 1e-2 paper-scale
-    # steps took the same fixed-point iterations, within one, for 1.4-1.7x the GMRES iterations;
-    # at 1e-6 before that the coarse quick d_p = 25 um case reached the edge at 0.8766 s against
-    # 0.8776 s at 1e-2, in 157 steps against 158, and 1.5x slower),
-    # the fixed point's tolerance: 1e-4, a tenth of the local time error time.tolerance = 1e-3 (the
-    # ratio of CVODE's nonlinear test). Against 1e-5 at the small setting: d_p = 25 um t_edge
-    # 0.77790 -> 0.77814 s, t_nuc 0.0810 -> 0.0801 s (the same step of ~3 ms), the end volume
-    # within 3e-4, 27% fewer iterations; flat t_edge 1.6494 -> 1.6552 s (+0.35%, where a 3x
-    # tighter time.tolerance moves it 0.7-0.9%), 28% fewer iterations
+    # also give adhesion_energy, exponents and precursor in place of ISOTHERM's); the largest
+    # step (s), high enough that the error control, not the cap, sets the step; the film
+    # increment's GMRES tolerance (the Config default: an increment only has to point the right
+    # way, and a tighter solve costs GMRES iterations without saving fixed-point ones); the fixed
+    # point's tolerance, a tenth of the local time error time.tolerance = 1e-3 (the ratio of
+    # CVODE's nonlinear test, config.NONLINEAR_OVER_LOCAL_ERROR). The runs that chose them:
+    # docs/numerics.md section 2 and docs/benchmarks.md section 3
     "small": {"contact_radius": 40e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "end": 5.0,
               "dt_max": 0.1, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4},
     "medium": {"contact_radius": 80e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "end": 20.0,
@@ -88,13 +83,12 @@ def case_config(period, setting="small"):
     """The :class:`Config` of the paper case with pillar period ``period`` (m, inf = flat), at
     the ``small`` or ``full`` :data:`SETTINGS`, or at ``setting`` (a dict with the same keys)."""
     s = _settings(setting)
-    young, poisson = 1.365e6, 0.499
-    contact_modulus = young / (1 - poisson**2)
+    young, poisson = YOUNG, POISSON
     a = s["contact_radius"]
     radius = a / CONTACT_OVER_RADIUS
-    force = 4 * contact_modulus * a**3 / (3 * radius)
+    force = ref.hertz_force(a, radius, ref.contact_modulus(young, poisson))
     half_width = 1.6 * a
-    substrate = {"pillar_radius": 3.5e-6, "pillar_height": 1e-6, "edge_width": s["edge_width"]}
+    substrate = {"pillar_radius": PILLAR_RADIUS, "pillar_height": PILLAR_HEIGHT, "edge_width": s["edge_width"]}
     if math.isfinite(period):
         # the array covers the domain; at least one unit cell (2 rows) round the origin
         rows = max(2, 2 * math.ceil(half_width / period - 1e-9))
@@ -103,7 +97,7 @@ def case_config(period, setting="small"):
     cells = 2 * math.ceil(half_width / s["dx"])
     return Config.from_dict({
         "elastomer": {"young": young, "poisson": poisson, "radius": radius},
-        "liquid": {"viscosity": 0.2646},
+        "liquid": {"viscosity": VISCOSITY},
         "substrate": substrate,
         "load": {"force": force},
         "domain": {"half_width": half_width, "cells": cells, "symmetry": "quarter"},
@@ -112,11 +106,11 @@ def case_config(period, setting="small"):
         "output": {"every": 1},
         "solver": {"max_iterations": 80, "linear_tolerance": s["linear_tolerance"],
                    "tolerance": s.get("solver_tolerance", 0.0)},
-        "wetting": {"enabled": True, "contact_angle": 30.0, "surface_tension": 0.022,
+        "wetting": {"enabled": True, "contact_angle": CONTACT_ANGLE, "surface_tension": SURFACE_TENSION,
                     "adhesion_energy": s.get("adhesion_energy", ISOTHERM["adhesion_energy"]),
                     "exponents": list(s.get("exponents", ISOTHERM["exponents"])),
                     "precursor": s.get("precursor", ISOTHERM["precursor"])},
-        "defect": {"enabled": True, "radius": 5e-6, "contact_angle": 90.0, "edge_width": 2e-6},
+        "defect": {"enabled": True, "radius": DEFECT_RADIUS, "contact_angle": DEFECT_CONTACT_ANGLE, "edge_width": 2e-6},
     })
 
 

@@ -12,14 +12,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from elastic import _checks
+from elastic import validation
 
 
 def spreading_energy(contact_angle, surface_tension):
-    """``W = gamma_L (1 - cos theta)`` (J/m^2) for ``contact_angle`` theta in degrees, (0, 180)."""
-    if not 0 < contact_angle < 180:
+    """``W = gamma_L (1 - cos theta)`` (J/m^2) for ``contact_angle`` theta in degrees, (0, 180):
+    a number, or a field (elementwise; a contact-angle field)."""
+    theta = np.asarray(contact_angle, dtype=float)
+    if not np.all((0 < theta) & (theta < 180)):
         raise ValueError(f"contact_angle must lie in (0, 180) degrees, got {contact_angle!r}")
-    return _checks.positive("surface_tension", surface_tension) * (1 - math.cos(math.radians(contact_angle)))
+    gamma = validation.positive("surface_tension", surface_tension)
+    if theta.ndim == 0:
+        # a number by the math library, as a configuration's W has always been computed
+        return gamma * (1 - math.cos(math.radians(contact_angle)))
+    return gamma * (1 - np.cos(np.radians(theta)))
 
 
 def spinodal_thickness(precursor, n, m):
@@ -47,7 +53,7 @@ class DisjoiningPressure:
             raise ValueError(f"adhesion_energy must be finite and > 0 J/m^2 everywhere, got "
                              f"{bad.ravel()[:1].tolist() if bad.size else 'an empty field'}")
         object.__setattr__(self, "adhesion_energy", float(w) if w.ndim == 0 else w)
-        _checks.positive("precursor", self.precursor)
+        validation.positive("precursor", self.precursor)
         if not self.n > self.m > 1:
             raise ValueError(f"exponents (n, m) = ({self.n!r}, {self.m!r}) not allowed: need n > m > 1")
 
@@ -123,7 +129,7 @@ def adhesion_from_config(X, Y, wetting, defect, seed=0):
     if wetting.contact_angle_jitter > 0:
         theta = contact_angle_field(X, Y, wetting.contact_angle, wetting.contact_angle_jitter,
                                     wetting.contact_angle_correlation, seed)
-        energy = wetting.surface_tension * (1 - np.cos(np.radians(theta)))
+        energy = spreading_energy(theta, wetting.surface_tension)
         if wetting.adhesion_energy > 0:
             energy *= wetting.adhesion_energy / wetting.spreading_energy
     else:
