@@ -377,7 +377,7 @@ class MirroredFreeHalfSpace(_SurfaceOperator):
 
         Conjugate gradients as ``FreeHalfSpace.traction``, preconditioned by the periodic
         stiffness ``E* |k| / 2`` of the unfolded 2nx-by-2ny square, which for even fields is
-        diagonal in the unpadded DCT-II of the quarter (|k| = pi sqrt((i/Lx)^2 + (j/Ly)^2)):
+        diagonal in the unpadded DCT-II of the quarter (``|k| = pi sqrt((i/Lx)^2 + (j/Ly)^2)``):
         in exact arithmetic the iterates are those of the unfolded solve (in floating point
         the two agree to the CG tolerance). ``last_iterations`` as there.
         """

@@ -154,7 +154,7 @@ def thin_layer_compliance(wavenumber, thickness, young, poisson):
 
 def westergaard_mean_pressure(contact_half_width, wavelength, amplitude, contact_modulus):
     """Mean pressure for a 1D sinusoidal indenter ``z = amplitude (1 - cos(2 pi x / lambda))``
-    in partial contact over |x| < a (Westergaard; Johnson 13.2):
+    in partial contact over ``|x| < a`` (Westergaard; Johnson 13.2):
     ``p_mean = p* sin^2(pi a / lambda)``, ``p* = pi E* amplitude / lambda`` (full-contact pressure)."""
     p_star = np.pi * contact_modulus * amplitude / wavelength
     return p_star * np.sin(np.pi * contact_half_width / wavelength) ** 2
@@ -162,7 +162,7 @@ def westergaard_mean_pressure(contact_half_width, wavelength, amplitude, contact
 
 def westergaard_pressure(x, contact_half_width, wavelength, amplitude, contact_modulus):
     """Westergaard contact pressure
-    ``p = 2 p* cos(pi x / lambda) sqrt(sin^2(pi a / lambda) - sin^2(pi x / lambda))`` for |x| < a."""
+    ``p = 2 p* cos(pi x / lambda) sqrt(sin^2(pi a / lambda) - sin^2(pi x / lambda))`` for ``|x| < a``."""
     p_star = np.pi * contact_modulus * amplitude / wavelength
     s2 = np.sin(np.pi * contact_half_width / wavelength) ** 2 - np.sin(np.pi * np.asarray(x) / wavelength) ** 2
     return np.where(s2 > 0, 2 * p_star * np.cos(np.pi * np.asarray(x) / wavelength) * np.sqrt(np.clip(s2, 0, None)),

@@ -188,7 +188,7 @@ class FixedPoint:
     residual over patches of ``patch_fraction`` times the half-width (see the module docstring),
     ``max_iterations``, ``anderson_depth`` (0: plain fixed point), ``linear_tolerance`` of the
     film increment's GMRES, ``traction_tolerance`` of the traction increments' conjugate
-    gradients, ``reassemble`` (largest |log(h/h_assembled)| before FiPy reassembles),
+    gradients, ``reassemble`` (largest ``|log(h/h_assembled)|`` before FiPy reassembles),
     ``distributive`` (the switched increment, free half-space only; else the film form),
     ``thin_cells`` and ``thin_fraction`` (its thin/thick transition is judged at the wavelength
     ``max(thin_cells dx, thin_fraction L)``, L the domain's half-width), ``traction_fraction``

@@ -60,7 +60,7 @@ def increment_equation(equations, dh, c, rhs, inv_dt, b):
 
     with ``c - b lap`` (``s(k) = a + b k^2 >= E*|k|/2``) in place of the elastic stiffness
     minus Pi' (c from local_stiffness, b from stiffness), and the mobility's own derivative
-    as a convection (upwind) by ``u``: in a thin contact it dominates the long waves (3 |grad p_f| / h
+    as a convection (upwind) by ``u``: in a thin contact it dominates the long waves (``3 |grad p_f| / h``
     against E* k^2 / 2: ~300x at k = 1/a for a 0.1 um film under 145 kPa), and leaving it
     out made longer steps diverge. M and u are taken at the thickness and pressure set by
     ``equations.set_thickness`` and ``set_pressure``. dh, c, rhs: CellVariables; inv_dt a Variable."""
