@@ -155,6 +155,79 @@ def test_soft_sphere_pressure_approaches_hertz():
     print(f"soft limit (cheap): {elapsed:.1f} s, rows (t, inner, l1, a_m, h_c):\n{rows}")
 
 
+# The same limit by the production driver (filmflow.driver.run: error-controlled BDF2 steps),
+# on the smallest grid the fixed point gets through: 48 cells over 1.6 a (dx = a/15; at 32
+# cells the fixed point stalls at t ~ 1.7 s and the run gives up). The reference is Hertz from
+# elastic.reference with E* = E / (1 - nu^2) written out here, not the configuration's numbers.
+
+def squeeze_config(cells, start, gap, end, symmetry="quarter"):
+    """The demo's sphere (R = 0.56 mm, F = 1.5 mN: a = 70 um, p0 = 145 kPa), no wetting,
+    ``half_width`` 1.6 a."""
+    from filmflow.config import Config
+
+    return Config.from_dict({"elastomer": {"radius": R, "young": E, "poisson": NU}, "load": {"force": 1.5e-3},
+                             "liquid": {"viscosity": ETA},
+                             "domain": {"half_width": 112e-6, "cells": cells, "symmetry": symmetry},
+                             "time": {"end": end, "start": start, "initial_gap": gap, "dt_initial": 1e-5}})
+
+
+def test_soft_squeeze_reaches_the_hertz_contact_on_the_smallest_grid():
+    # measured (48 cells, 93 steps, 14 s alone, 30 s beside the suite): at 4 s contact_radius
+    # 1.0268 a (falling: 1.0276 a at 2.3 s; the 96-cell run gave 1.026 a at 3.8 s and the rings
+    # 1.020 a, so the 2.7% is the inlet tail of the draining film, not the grid), peak film
+    # pressure 1.0033 p0, h_center 81 nm from 1 um
+    from filmflow.api import model_for
+    from filmflow.driver import run
+
+    Es = E / (1 - NU**2)
+    a = ref.hertz_contact_radius(1.5e-3, R, Es)
+    p0 = ref.hertz_peak_pressure(a, R, Es)
+    model = model_for(squeeze_config(48, "undeformed", GAP, 4.0))
+    start = model.initial_state()
+    g = model.grid
+    r = np.hypot(g.X, g.Y)
+    exact = ref.hertz_pressure(r, p0, a)
+    # the start (the squeeze pressure of the undeformed sphere, 3.3 p0 at the centre) is far
+    # from Hertz: nothing trivially true
+    assert np.abs(start.p - exact)[r < 0.9 * a].max() > 0.5 * p0
+    summary = run(model)
+    assert summary.status == "completed", summary.message
+    final, last = summary.final_state, summary.rows[-1]
+    assert last["time"] == pytest.approx(4.0)
+    assert last["h_center"] < 0.1 * GAP  # it drained
+    assert last["contact_radius"] == pytest.approx(a, rel=0.03)
+    assert final.p.max() == pytest.approx(p0, rel=0.03)
+    assert last["p_center"] == pytest.approx(p0, rel=0.03)
+    assert moment_radius(g, final.p) == pytest.approx(a, rel=0.03)
+
+
+def test_hertz_start_squeeze_agrees_with_the_rings():
+    """The plane code (48 cells over 1.6 a, quarter domain, the fixed point on the zero-padded
+    FFT operator) against the independent ring solver (filmflow.axisymmetric: the ring-load
+    kernel, Newton on the dense Jacobian, a disc of radius L) at the same ring width, for the
+    squeeze from the Hertz start under 0.3 um, no wetting, to 1 s: h_center within 0.5% at
+    0.01-1 s (measured <= 0.15%; it drains to 0.14 um), the contact radius within 0.5%
+    (measured <= 0.09%; it shrinks from 1.13 a to 1.03 a). Rings 4x finer differ from the plane
+    by <= 0.12% on h_center and <= 0.95% on the contact radius (the diagnostic's grid)."""
+    from filmflow.api import model_for
+    from filmflow.driver import run
+
+    runs = {}
+    for symmetry in ("quarter", "axisymmetric"):
+        summary = run(model_for(squeeze_config(48, "hertz", FILM, 1.0, symmetry)))
+        assert summary.status == "completed", summary.message
+        runs[symmetry] = summary.rows
+    times = np.array([0.01, 0.03, 0.1, 0.3, 1.0])
+
+    def at(rows, key):
+        return np.interp(times, [r["time"] for r in rows], [r[key] for r in rows])
+
+    plane, rings = runs["quarter"], runs["axisymmetric"]
+    assert at(rings, "h_center")[-1] < 0.6 * FILM  # the film did drain: agreement is not h = h0 twice
+    assert np.abs(at(plane, "h_center") / at(rings, "h_center") - 1).max() < 0.005
+    assert np.abs(at(plane, "contact_radius") / at(rings, "contact_radius") - 1).max() < 0.005
+
+
 # ---------------------------------------------------------------------- 2. grid refinement
 #
 # Hertz start (0.3 um film), 2.5 a half-width, the same steps (1, 2, 4, 8 ms) at every
