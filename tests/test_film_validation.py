@@ -1,11 +1,11 @@
-"""Validation of the coupled soft-sphere film solver (issue 4).
+"""Validation of the coupled soft-sphere film solver.
 
 1. Soft limit: from an undeformed sphere 1 um above a flat substrate, fully wetting liquid, the
    film drains and the film pressure tends to the Hertz pressure, the contact radius to
-   ``a = (3 F R / (4 E*))^(1/3)``.
+   ``a = (3 F R / (4 E*))^(1/3)``; the Hertz-start squeeze against the independent ring solver.
 2. Grid refinement of ``h_center(t)`` from the Hertz start (second order in space).
-3. The tangential surface-velocity term: zero at nu = 1/2, small, positive at the centre and of
-   the size of the surface strain ``(1 - 2 nu)(1 + nu) p / (2 E)`` at nu = 0.3.
+3. The tangential surface-velocity term: zero at nu = 1/2; at nu = 0.3 its effect on the
+   central film, positive, is the ring solver's.
 
 Paper scales kept at a small contact: E = 1.365 MPa, R = 0.56 mm, a = 70 um (p0 = 145 kPa at
 nu = 0.499), eta = 0.2646 Pa s. Measured numbers and run times (loaded 2-core machine) are given
@@ -302,42 +302,57 @@ def test_tangential_displacement_vanishes_at_half():
     assert soft_model(32, 2.5 * A, poisson=0.499).surface_velocity is True
 
 
+def flat_punch_march(model, steps=8):
+    """The undeformed film h = D + g0 + GAP held by the elastomer as a flat punch, marched by the
+    fixed steps 1e-4 x 1.5^k (k < steps, to 4.9 ms): the traction moves from the domain edge to
+    the centre, and the surface strain with it. Returns (start, end state)."""
+    start = state = model.state_from_thickness(model.g0 + GAP, 0.0)
+    for k in range(steps):
+        res = model.step(state, 1e-4 * 1.5**k)
+        assert res.converged, (state.time, res.message)
+        state = res.state
+    return start, state
+
+
 def test_surface_velocity_term_at_nu_03():
-    """Flat-punch start, to 4.9 ms (the load concentrates at the centre: p_c -> 0.8 p0).
+    """Flat-punch start, to 4.9 ms (the load concentrates at the centre: p_c -> 0.8 p0), with
+    and without the tangential surface-velocity term, on the plane and on the independent ring
+    solver (filmflow.axisymmetric: its own radial-displacement kernel, Johnson 3.41b on rings,
+    and its own face interpolation of h v_e / 2) at the same ring width.
 
     The elastomer surface moves radially inward as the traction builds (Johnson 3.41:
     u_r = -(1 - 2nu)(1 + nu) p r / (2 E) under a uniform disc load), so v_e converges on the
-    centre and the term -div(h v_e / 2) carries liquid in: with the term, h_center is larger,
-    by about h_c (1 - 2 nu)(1 + nu) p_c / (2 E) (the surface strain times h). Measured (32 cells,
-    ~26 s for both runs): +2.98e-8 m against the estimate 2.3e-8 m; normal change of the centre
-    displacement w: 5.6 um; of h_center (no term): +1.7e-7 m (the dimple forms).
+    centre and the term -div(h v_e / 2) carries liquid in: with the term, h_center is larger.
+    The plane's change d_sv is the rings' within 3% (measured: plane 2.979e-8 m, rings 3.004e-8
+    m, ratio 0.991; rings 4x finer 3.108e-8 m, the grid error of both at dx = a/6.4).
+    v_e 10% too large on the plane moves the ratio to ~1.09. 32 cells, ~6 s for the four runs.
     """
+    from filmflow.axisymmetric import AxisymmetricFilm, AxisymmetricGrid
+
     nu = 0.3
-    runs = {}
-    for sv in (True, False):
-        model = soft_model(32, 2.5 * A, poisson=nu, tolerance=1e-8, max_iterations=150,
-                           surface_velocity=sv)
-        assert model.surface_velocity is sv
-        # the undeformed film h = D + g0 held by the elastomer as a flat punch: the traction
-        # then moves from the domain edge to the centre, and the surface strain with it
-        start = model.state_from_thickness(model.g0 + GAP, 0.0)
-        # the same march to t = 1e-4 (1.5^8 - 1) / 0.5 = 4.9 ms for both runs (a retried
-        # step would give the two runs different time grids: it must not happen)
-        state, failures = march(model, start, 1e-4, 1e-4 * (1.5**8 - 1) / 0.5)
-        assert not failures, failures
-        runs[sv] = (model, start, state)
-    model, start, on = runs[True]
-    _, _, off = runs[False]
-    g = model.grid
-    hc = lambda s: dg.center_value(g, s.h)
-    _, _, p0 = hertz_case(nu)
-    p_c = dg.center_value(g, on.p)
-    assert p_c > 0.5 * p0  # the load has arrived at the centre
-    d_sv = hc(on) - hc(off)
-    estimate = hc(on) * (1 - 2 * nu) * (1 + nu) * p_c / (2 * E)
-    assert d_sv > 0, d_sv  # inward surface motion thickens the central film
-    assert 0.5 * estimate < d_sv < 2.0 * estimate, (d_sv, estimate)
+    _, force, p0 = hertz_case(nu)
+    d_sv, centre_w, centre_p = {}, {}, {}
+    for kind in ("plane", "rings"):
+        hc = {}
+        for sv in (True, False):
+            if kind == "plane":
+                model = soft_model(32, 2.5 * A, poisson=nu, tolerance=1e-8, max_iterations=150,
+                                   surface_velocity=sv)
+                centre = lambda f, m=model: dg.center_value(m.grid, f)
+            else:
+                model = AxisymmetricFilm(AxisymmetricGrid(2.5 * A, 16), E, nu, R, ETA, force,
+                                         surface_velocity=sv, tolerance=1e-10, max_iterations=50)
+                centre = lambda f: f[0]
+            assert model.surface_velocity is sv
+            start, end = flat_punch_march(model)
+            hc[sv] = centre(end.h)
+            centre_w[kind, sv] = (centre(start.w), centre(end.w))
+            centre_p[kind, sv] = centre(end.p)
+        d_sv[kind] = hc[True] - hc[False]
+    assert centre_p["plane", True] > 0.5 * p0  # the load has arrived at the centre
+    assert d_sv["plane"] > 0, d_sv  # inward surface motion thickens the central film
+    assert d_sv["plane"] == pytest.approx(d_sv["rings"], rel=0.03), d_sv
     # much smaller than the normal elastic motion of the surface at the centre
-    dw = abs(dg.center_value(g, off.w) - dg.center_value(g, start.w))
-    assert d_sv < 0.05 * dw, (d_sv, dw)
-    print(f'surface velocity: d_sv {d_sv:.3e} estimate {estimate:.3e} dw {dw:.3e}')
+    w0, w1 = centre_w["plane", False]
+    assert d_sv["plane"] < 0.05 * abs(w1 - w0), (d_sv, w1 - w0)
+    print(f"surface velocity: d_sv {d_sv}, dw {w1 - w0:.3e}")
