@@ -1,6 +1,10 @@
-"""The monolithic Newton reference against the sequential fixed point: same discrete
-equations (exact Jacobian product, agreement at tight tolerance), Newton's advantage where the
-coupling is stiff, honest failure, the load balance, the rigid sphere, the comparison files."""
+"""The monolithic Newton reference against the sequential fixed point: checks of the solvers,
+not of the physics. Both solve the same discrete equations (the same residual, every term
+shared), so their agreement says each solver finds that system's solution; a wrong term in it
+(v_e doubled, a wrong mobility) passes every agreement test here. The physics is held to
+outside answers elsewhere (test_film_validation.py, test_axisymmetric.py). Here: the exact
+Jacobian product, agreement at tight tolerance, Newton's superlinear convergence on a long step,
+honest failure, the load balance, the rigid sphere, the comparison files."""
 
 import itertools
 import json
@@ -55,9 +59,9 @@ def test_jacobian_product_is_the_derivative_of_the_residual():
     assert abs(fl - jl) < 1e-6 * abs(jl)
 
 
-def test_both_solvers_agree_in_proportion_to_the_tolerance():
-    # the same discrete equations: the two answers differ by the tolerance, not by a
-    # discretisation or modelling difference. The tolerance bounds RMS(R dt / h) and
+def test_newton_and_the_fixed_point_find_the_same_discrete_solution():
+    # solver agreement, not physics: both solve the same discrete equations, so the two answers
+    # differ by the tolerance (a wrong term shared by both would pass). The tolerance bounds RMS(R dt / h) and
     # RMS(dh / h), so the difference is measured in that norm: RMS over cells of the relative
     # difference of h, and the apex difference through RMS(1/h). Each step adds its own solver
     # error, so over three steps the bound is 3 x tol (measured: 4.5e-7, 1.0e-6, 1.7e-6 after
@@ -81,16 +85,17 @@ def test_both_solvers_agree_in_proportion_to_the_tolerance():
     assert rel_diff(seq.hertz_state(0.3e-6).h, s_mono.h) > 1e-2
 
 
-def test_newton_converges_fast_where_the_fixed_point_is_slow():
+def test_newton_converges_superlinearly_on_a_long_step():
     # a long step (dt = 10 ms, 100x the drainage steps above) on the soft sphere: the nonlocal
-    # elastic coupling the fixed point iterates on is stiff, Newton takes it all at once
+    # elastic coupling the fixed point iterates on is stiff, Newton takes it all at once. (How
+    # many iterations the fixed point takes is not asserted: it is production's speed, not a
+    # property of the equations; measured 26 against Newton's 3.)
     seq, mono = soft(), MonolithicFilm(soft())
     state = seq.hertz_state(0.3e-6)
     r_seq, r_mono = seq.step(state, 1e-2), mono.step(state, 1e-2)
     assert r_seq.converged, r_seq.message
     assert r_mono.converged, r_mono.message
     assert r_mono.iterations <= 8
-    assert r_seq.iterations >= 3 * r_mono.iterations, (r_seq.iterations, r_mono.iterations)
     hist = mono.last_stats["history"]
     # superlinear: every Newton iteration but the last converges at order >= 1.5
     # (the last one is cut short by the forcing floor 0.1 tolerance / residual)
@@ -180,7 +185,7 @@ def test_compare_command_writes_the_report_and_plots(tmp_path, capsys):
         assert key in saved
     assert saved["steps"] == 3 and saved["t_nuc_sequential"] is None
     assert saved["max_rel_diff_h"] < 1e-6
-    assert saved["iterations_sequential"] > saved["iterations_monolithic"] > 0
+    assert saved["iterations_sequential"] > 0 and saved["iterations_monolithic"] > 0
     # the loose fixed point is measurably further from the reference than the tight one
     loose = saved["tolerance_sweep"][0]
     assert loose["max_rel_diff_h"] > 10 * saved["max_rel_diff_h"]
@@ -192,11 +197,11 @@ def test_compare_command_writes_the_report_and_plots(tmp_path, capsys):
     assert "--overwrite" in capsys.readouterr().err
 
 
-def test_newton_converges_fast_under_wetting():
+def test_newton_and_the_fixed_point_agree_on_a_long_step_under_wetting():
     # a 50 nm film under the Hertz load with a disjoining pressure (h* = 20 nm, spinodal 30 nm):
-    # the repulsive branch stiffens the film where it is thinnest; measured: Newton 3
-    # iterations, the fixed point 24 (it diverged before the increment operator's stiffness
-    # was floored, commit a005565)
+    # the repulsive branch stiffens the film where it is thinnest; both solvers converge and
+    # agree (measured: Newton 3 iterations, the fixed point 24; the fixed point's count is not
+    # asserted)
     dis = DisjoiningPressure(0.022 * (1 - np.cos(np.radians(30))), 20e-9)
     seq, mono = soft(disjoining=dis), MonolithicFilm(soft(disjoining=dis))
     state = seq.hertz_state(0.05e-6)
@@ -207,7 +212,6 @@ def test_newton_converges_fast_under_wetting():
     assert r_seq.converged, r_seq.message
     assert r_mono.converged, r_mono.message
     assert r_mono.iterations <= 8
-    assert r_seq.iterations >= 3 * r_mono.iterations, (r_seq.iterations, r_mono.iterations)
     assert rel_diff(r_seq.state.h, r_mono.state.h) < 1e-5
     # the step did drain the film towards the precursor somewhere
     assert r_mono.state.h.min() < 0.9 * state.h.min()

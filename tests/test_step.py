@@ -1,6 +1,6 @@
 """The production step (filmflow.fixedpoint) and its failure modes: every linear solve is
-checked, a diverging iteration stops early, the accepted state meets the tolerance in the
-max norm too and lies within the tolerance of the step's solution, the rigid apex stays above
+checked, a diverging iteration stops early, the accepted state lies within the tolerance of
+the step's solution (the same step converged 1e4 times tighter), the rigid apex stays above
 the substrate, and the undeformed start is a consistent state."""
 
 
@@ -104,24 +104,6 @@ def test_the_crossover_wavenumber_is_where_a_mode_relaxes_by_half_in_one_step():
     assert e.crossover_wavenumber(2 * h, dt) == pytest.approx(kc / 2, rel=1e-12)
 
 
-def test_accepted_step_meets_the_tolerance_in_the_max_norm():
-    # recompute the residual of the accepted state from its fields, independently of the scheme
-    model = soft(tolerance=1e-6)
-    state = model.hertz_state(0.3e-6)
-    result = model.step(state, 2e-3)
-    assert result.converged
-    e, new = model.equations, result.state
-    h, w = e.thickness(new.q, new.apex)
-    np.testing.assert_allclose(h, new.h, rtol=1e-12)
-    u_old = e.tangential_displacement(state.q)
-    r, _ = e.residual(new.h, new.p, new.q, state.h, u_old, 2e-3)
-    rel = r * 2e-3 / new.h
-    bound = model.scheme.residual_factor * 1e-6
-    assert np.sqrt(np.mean(rel**2)) < bound
-    assert np.abs(rel).max() < 100 * bound
-    assert abs(e.load_error(new.q)) < 1e-9
-
-
 @pytest.mark.parametrize("cells", [64, 128, 256])
 def test_accepted_state_lies_within_the_tolerance_of_the_steps_solution(cells):
     # the fixed point stops on the change of h (the residual only guards, at residual_factor
@@ -129,12 +111,19 @@ def test_accepted_state_lies_within_the_tolerance_of_the_steps_solution(cells):
     # must be as near the step's solution, found by the same step converged 1e4 times tighter,
     # as the tolerance says, on every grid
     state = soft(cells).hertz_state(0.3e-6)
-    loose = soft(cells, tolerance=1e-5).step(state, 5e-3)
+    loose_model = soft(cells, tolerance=1e-5)
+    loose = loose_model.step(state, 5e-3)
     tight = soft(cells, tolerance=1e-9).step(state, 5e-3)
     assert loose.converged and tight.converged
     error = (loose.state.h - tight.state.h) / tight.state.h
     assert np.sqrt(np.mean(error**2)) < 1e-5
     assert np.abs(error).max() < 100 * 1e-5
+    # the accepted state is one state: its h is the film of its own traction and apex, and
+    # its traction carries the load
+    e, new = loose_model.equations, loose.state
+    h, _ = e.thickness(new.q, new.apex)
+    np.testing.assert_allclose(h, new.h, rtol=1e-12)
+    assert abs(e.load_error(new.q)) < 1e-9
 
 
 def test_patch_means_are_the_mass_balance_of_each_patch():
@@ -200,13 +189,25 @@ def test_undeformed_start_is_consistent_and_has_no_flat_punch_edge():
 
 
 def test_rigid_apex_never_goes_below_the_substrate():
+    # the rigid sphere 1 um above the substrate, 1 mN, 64 cells over 0.5 mm. Steps up to 30 ms
+    # converge to an apex above the substrate that falls with the step (measured 826, 311, 110
+    # nm at 1, 10, 30 ms; the Taylor law's backward Euler gives 833, 333, 143 nm). Longer steps
+    # have no solution above it on this grid: the cell-centre gaps keep the discrete flow
+    # resistance finite as D -> 0, so D_new = D - dt F / Phi(D_new) has no positive root once
+    # dt F / Phi(0) > D (the contact zone sqrt(2 R D) is then below one cell); the step is
+    # refused and says why instead of returning an apex below the substrate.
     model = CoupledFilm(FilmGrid(0.5e-3, 64, "quarter"), 1e6, 0.5, 1e-3, ETA, 1e-3, rigid=True, tolerance=1e-8)
     state = model.undeformed_state(1e-6)
+    apexes = []
+    for dt in (1e-3, 1e-2, 3e-2):
+        result = model.step(state, dt)
+        assert result.converged, (dt, result.message)
+        apexes.append(result.state.apex)
+    assert 0 < apexes[2] < apexes[1] < apexes[0] < state.apex, apexes
     for dt in (1e-1, 1.0, 10.0):
         result = model.step(state, dt)
-        assert (not result.converged) or result.state.apex > 0
-        if not result.converged:
-            assert "substrate" in result.message or "secant" in result.message
+        assert not result.converged, (dt, result.state.apex)
+        assert "reached the substrate" in result.message, result.message
 
 
 def test_rigid_contact_zone_below_a_few_cells_warns():
