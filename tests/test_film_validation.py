@@ -172,7 +172,7 @@ def squeeze_config(cells, start, gap, end, symmetry="quarter"):
 
 
 def test_soft_squeeze_reaches_the_hertz_contact_on_the_smallest_grid():
-    # measured (48 cells, 93 steps, 14 s alone, 30 s beside the suite): at 4 s contact_radius
+    # measured (48 cells, 93 steps, 14-17 s alone, 32 s beside another job): at 4 s contact_radius
     # 1.0268 a (falling: 1.0276 a at 2.3 s; the 96-cell run gave 1.026 a at 3.8 s and the rings
     # 1.020 a, so the 2.7% is the inlet tail of the draining film, not the grid), peak film
     # pressure 1.0033 p0, h_center 81 nm from 1 um
@@ -325,7 +325,8 @@ def test_surface_velocity_term_at_nu_03():
     centre and the term -div(h v_e / 2) carries liquid in: with the term, h_center is larger.
     The plane's change d_sv is the rings' within 3% (measured: plane 2.979e-8 m, rings 3.004e-8
     m, ratio 0.991; rings 4x finer 3.108e-8 m, the grid error of both at dx = a/6.4).
-    v_e 10% too large on the plane moves the ratio to ~1.09. 32 cells, ~6 s for the four runs.
+    v_e 5% too large or 3% too small on the plane fails it (3% too large passes). 32 cells, ~9 s
+    for the four runs.
     """
     from filmflow.axisymmetric import AxisymmetricFilm, AxisymmetricGrid
 
