@@ -1,11 +1,11 @@
-"""Validation of the coupled soft-sphere film solver (issue 4).
+"""Validation of the coupled soft-sphere film solver.
 
 1. Soft limit: from an undeformed sphere 1 um above a flat substrate, fully wetting liquid, the
    film drains and the film pressure tends to the Hertz pressure, the contact radius to
-   ``a = (3 F R / (4 E*))^(1/3)``.
+   ``a = (3 F R / (4 E*))^(1/3)``; the Hertz-start squeeze against the independent ring solver.
 2. Grid refinement of ``h_center(t)`` from the Hertz start (second order in space).
-3. The tangential surface-velocity term: zero at nu = 1/2, small, positive at the centre and of
-   the size of the surface strain ``(1 - 2 nu)(1 + nu) p / (2 E)`` at nu = 0.3.
+3. The tangential surface-velocity term: zero at nu = 1/2; at nu = 0.3 its effect on the
+   central film, positive, is the ring solver's.
 
 Paper scales kept at a small contact: E = 1.365 MPa, R = 0.56 mm, a = 70 um (p0 = 145 kPa at
 nu = 0.499), eta = 0.2646 Pa s. Measured numbers and run times (loaded 2-core machine) are given
@@ -155,6 +155,79 @@ def test_soft_sphere_pressure_approaches_hertz():
     print(f"soft limit (cheap): {elapsed:.1f} s, rows (t, inner, l1, a_m, h_c):\n{rows}")
 
 
+# The same limit by the production driver (filmflow.driver.run: error-controlled BDF2 steps),
+# on the smallest grid the fixed point gets through: 48 cells over 1.6 a (dx = a/15; at 32
+# cells the fixed point stalls at t ~ 1.7 s and the run gives up). The reference is Hertz from
+# elastic.reference with E* = E / (1 - nu^2) written out here, not the configuration's numbers.
+
+def squeeze_config(cells, start, gap, end, symmetry="quarter"):
+    """The demo's sphere (R = 0.56 mm, F = 1.5 mN: a = 70 um, p0 = 145 kPa), no wetting,
+    ``half_width`` 1.6 a."""
+    from filmflow.config import Config
+
+    return Config.from_dict({"elastomer": {"radius": R, "young": E, "poisson": NU}, "load": {"force": 1.5e-3},
+                             "liquid": {"viscosity": ETA},
+                             "domain": {"half_width": 112e-6, "cells": cells, "symmetry": symmetry},
+                             "time": {"end": end, "start": start, "initial_gap": gap, "dt_initial": 1e-5}})
+
+
+def test_soft_squeeze_reaches_the_hertz_contact_on_the_smallest_grid():
+    # measured (48 cells, 93 steps, 14-17 s alone, 32 s beside another job): at 4 s contact_radius
+    # 1.0268 a (falling: 1.0276 a at 2.3 s; the 96-cell run gave 1.026 a at 3.8 s and the rings
+    # 1.020 a, so the 2.7% is the inlet tail of the draining film, not the grid), peak film
+    # pressure 1.0033 p0, h_center 81 nm from 1 um
+    from filmflow.api import model_for
+    from filmflow.driver import run
+
+    Es = E / (1 - NU**2)
+    a = ref.hertz_contact_radius(1.5e-3, R, Es)
+    p0 = ref.hertz_peak_pressure(a, R, Es)
+    model = model_for(squeeze_config(48, "undeformed", GAP, 4.0))
+    start = model.initial_state()
+    g = model.grid
+    r = np.hypot(g.X, g.Y)
+    exact = ref.hertz_pressure(r, p0, a)
+    # the start (the squeeze pressure of the undeformed sphere, 3.3 p0 at the centre) is far
+    # from Hertz: nothing trivially true
+    assert np.abs(start.p - exact)[r < 0.9 * a].max() > 0.5 * p0
+    summary = run(model)
+    assert summary.status == "completed", summary.message
+    final, last = summary.final_state, summary.rows[-1]
+    assert last["time"] == pytest.approx(4.0)
+    assert last["h_center"] < 0.1 * GAP  # it drained
+    assert last["contact_radius"] == pytest.approx(a, rel=0.03)
+    assert final.p.max() == pytest.approx(p0, rel=0.03)
+    assert last["p_center"] == pytest.approx(p0, rel=0.03)
+    assert moment_radius(g, final.p) == pytest.approx(a, rel=0.03)
+
+
+def test_hertz_start_squeeze_agrees_with_the_rings():
+    """The plane code (48 cells over 1.6 a, quarter domain, the fixed point on the zero-padded
+    FFT operator) against the independent ring solver (filmflow.axisymmetric: the ring-load
+    kernel, Newton on the dense Jacobian, a disc of radius L) at the same ring width, for the
+    squeeze from the Hertz start under 0.3 um, no wetting, to 1 s: h_center within 0.5% at
+    0.01-1 s (measured <= 0.15%; it drains to 0.14 um), the contact radius within 0.5%
+    (measured <= 0.09%; it shrinks from 1.13 a to 1.03 a). Rings 4x finer differ from the plane
+    by <= 0.12% on h_center and <= 0.95% on the contact radius (the diagnostic's grid)."""
+    from filmflow.api import model_for
+    from filmflow.driver import run
+
+    runs = {}
+    for symmetry in ("quarter", "axisymmetric"):
+        summary = run(model_for(squeeze_config(48, "hertz", FILM, 1.0, symmetry)))
+        assert summary.status == "completed", summary.message
+        runs[symmetry] = summary.rows
+    times = np.array([0.01, 0.03, 0.1, 0.3, 1.0])
+
+    def at(rows, key):
+        return np.interp(times, [r["time"] for r in rows], [r[key] for r in rows])
+
+    plane, rings = runs["quarter"], runs["axisymmetric"]
+    assert at(rings, "h_center")[-1] < 0.6 * FILM  # the film did drain: agreement is not h = h0 twice
+    assert np.abs(at(plane, "h_center") / at(rings, "h_center") - 1).max() < 0.005
+    assert np.abs(at(plane, "contact_radius") / at(rings, "contact_radius") - 1).max() < 0.005
+
+
 # ---------------------------------------------------------------------- 2. grid refinement
 #
 # Hertz start (0.3 um film), 2.5 a half-width, the same steps (1, 2, 4, 8 ms) at every
@@ -229,42 +302,58 @@ def test_tangential_displacement_vanishes_at_half():
     assert soft_model(32, 2.5 * A, poisson=0.499).surface_velocity is True
 
 
+def flat_punch_march(model, steps=8):
+    """The undeformed film h = D + g0 + GAP held by the elastomer as a flat punch, marched by the
+    fixed steps 1e-4 x 1.5^k (k < steps, to 4.9 ms): the traction moves from the domain edge to
+    the centre, and the surface strain with it. Returns (start, end state)."""
+    start = state = model.state_from_thickness(model.g0 + GAP, 0.0)
+    for k in range(steps):
+        res = model.step(state, 1e-4 * 1.5**k)
+        assert res.converged, (state.time, res.message)
+        state = res.state
+    return start, state
+
+
 def test_surface_velocity_term_at_nu_03():
-    """Flat-punch start, to 4.9 ms (the load concentrates at the centre: p_c -> 0.8 p0).
+    """Flat-punch start, to 4.9 ms (the load concentrates at the centre: p_c -> 0.8 p0), with
+    and without the tangential surface-velocity term, on the plane and on the independent ring
+    solver (filmflow.axisymmetric: its own radial-displacement kernel, Johnson 3.41b on rings,
+    and its own face interpolation of h v_e / 2) at the same ring width.
 
     The elastomer surface moves radially inward as the traction builds (Johnson 3.41:
     u_r = -(1 - 2nu)(1 + nu) p r / (2 E) under a uniform disc load), so v_e converges on the
-    centre and the term -div(h v_e / 2) carries liquid in: with the term, h_center is larger,
-    by about h_c (1 - 2 nu)(1 + nu) p_c / (2 E) (the surface strain times h). Measured (32 cells,
-    ~26 s for both runs): +2.98e-8 m against the estimate 2.3e-8 m; normal change of the centre
-    displacement w: 5.6 um; of h_center (no term): +1.7e-7 m (the dimple forms).
+    centre and the term -div(h v_e / 2) carries liquid in: with the term, h_center is larger.
+    The plane's change d_sv is the rings' within 3% (measured: plane 2.979e-8 m, rings 3.004e-8
+    m, ratio 0.991; rings 4x finer 3.108e-8 m, the grid error of both at dx = a/6.4).
+    v_e 5% too large or 3% too small on the plane fails it (3% too large passes). 32 cells, ~9 s
+    for the four runs.
     """
+    from filmflow.axisymmetric import AxisymmetricFilm, AxisymmetricGrid
+
     nu = 0.3
-    runs = {}
-    for sv in (True, False):
-        model = soft_model(32, 2.5 * A, poisson=nu, tolerance=1e-8, max_iterations=150,
-                           surface_velocity=sv)
-        assert model.surface_velocity is sv
-        # the undeformed film h = D + g0 held by the elastomer as a flat punch: the traction
-        # then moves from the domain edge to the centre, and the surface strain with it
-        start = model.state_from_thickness(model.g0 + GAP, 0.0)
-        # the same march to t = 1e-4 (1.5^8 - 1) / 0.5 = 4.9 ms for both runs (a retried
-        # step would give the two runs different time grids: it must not happen)
-        state, failures = march(model, start, 1e-4, 1e-4 * (1.5**8 - 1) / 0.5)
-        assert not failures, failures
-        runs[sv] = (model, start, state)
-    model, start, on = runs[True]
-    _, _, off = runs[False]
-    g = model.grid
-    hc = lambda s: dg.center_value(g, s.h)
-    _, _, p0 = hertz_case(nu)
-    p_c = dg.center_value(g, on.p)
-    assert p_c > 0.5 * p0  # the load has arrived at the centre
-    d_sv = hc(on) - hc(off)
-    estimate = hc(on) * (1 - 2 * nu) * (1 + nu) * p_c / (2 * E)
-    assert d_sv > 0, d_sv  # inward surface motion thickens the central film
-    assert 0.5 * estimate < d_sv < 2.0 * estimate, (d_sv, estimate)
+    _, force, p0 = hertz_case(nu)
+    d_sv, centre_w, centre_p = {}, {}, {}
+    for kind in ("plane", "rings"):
+        hc = {}
+        for sv in (True, False):
+            if kind == "plane":
+                model = soft_model(32, 2.5 * A, poisson=nu, tolerance=1e-8, max_iterations=150,
+                                   surface_velocity=sv)
+                centre = lambda f, m=model: dg.center_value(m.grid, f)
+            else:
+                model = AxisymmetricFilm(AxisymmetricGrid(2.5 * A, 16), E, nu, R, ETA, force,
+                                         surface_velocity=sv, tolerance=1e-10, max_iterations=50)
+                centre = lambda f: f[0]
+            assert model.surface_velocity is sv
+            start, end = flat_punch_march(model)
+            hc[sv] = centre(end.h)
+            centre_w[kind, sv] = (centre(start.w), centre(end.w))
+            centre_p[kind, sv] = centre(end.p)
+        d_sv[kind] = hc[True] - hc[False]
+    assert centre_p["plane", True] > 0.5 * p0  # the load has arrived at the centre
+    assert d_sv["plane"] > 0, d_sv  # inward surface motion thickens the central film
+    assert d_sv["plane"] == pytest.approx(d_sv["rings"], rel=0.03), d_sv
     # much smaller than the normal elastic motion of the surface at the centre
-    dw = abs(dg.center_value(g, off.w) - dg.center_value(g, start.w))
-    assert d_sv < 0.05 * dw, (d_sv, dw)
-    print(f'surface velocity: d_sv {d_sv:.3e} estimate {estimate:.3e} dw {dw:.3e}')
+    w0, w1 = centre_w["plane", False]
+    assert d_sv["plane"] < 0.05 * abs(w1 - w0), (d_sv, w1 - w0)
+    print(f"surface velocity: d_sv {d_sv}, dw {w1 - w0:.3e}")
