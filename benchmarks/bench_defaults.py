@@ -4,7 +4,7 @@ at its default: do the defaults work on a case a user writes?
     python benchmarks/bench_defaults.py [--only NAME ...] [--json out.jsonl]
 
 Each case changes only the physics and the grid of one base case (the paper's elastomer,
-liquid and pillars at a 25 um contact, a 5 um 90-degree defect, the paper's pillar edge over
+liquid and pillars at a 25 um contact, the configuration's default isotherm (exponents (3, 2)), a 5 um 90-degree defect, the paper's pillar edge over
 4 cells of 0.625 um) and is run by ``filmflow.run`` from a Hertz start under a 0.3 um film
 until the dry spot reaches the contact edge or ``time.end``. Reports the outcome, the steps
 (rejected), the fixed-point iterations (and the share spent in rejected attempts), the wall
@@ -54,7 +54,7 @@ def cases():
     return {
         "flat, h* = 50 nm": b,
         "flat, h* = 70 nm": b.updated({"wetting": {"precursor": 70e-9}}),
-        "flat, exponents (3, 2), h* = 100 nm": b.updated({"wetting": {"precursor": 100e-9, "exponents": [3, 2]}}),
+        "flat, h* = 100 nm": b.updated({"wetting": {"precursor": 100e-9}}),
         "d_p = 18 um": b.updated(_pillars(b, 18e-6)),
         "d_p = 40 um, twice the load": base(half_width=52e-6).updated(
             {**_pillars(base(half_width=52e-6), 40e-6), "load": {"force": 2 * b.load.force}}),
