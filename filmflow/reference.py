@@ -20,12 +20,3 @@ def taylor_pressure(r, viscosity, sphere_radius, gap, gap_rate):
     """Film pressure under the approaching sphere, ``p = 3 eta R (-dh/dt) / (h + r^2/2R)^2`` (Pa)."""
     return 3 * viscosity * sphere_radius * (-gap_rate) / (gap + np.asarray(r) ** 2 / (2 * sphere_radius)) ** 2
 
-
-def stefan_force(viscosity, disc_radius, gap, gap_rate):
-    """Stefan's squeeze law for a rigid flat disc: ``F = 3 pi eta a^4 (-dh/dt) / (2 h^3)`` (N)."""
-    return 3 * np.pi * viscosity * disc_radius**4 * (-gap_rate) / (2 * gap**3)
-
-
-def stefan_gap(time, initial_gap, viscosity, disc_radius, force):
-    """Gap of a flat disc under constant ``force``: ``1/h^2 = 1/h0^2 + 4 F t / (3 pi eta a^4)`` (m)."""
-    return (initial_gap**-2 + 4 * force * np.asarray(time) / (3 * np.pi * viscosity * disc_radius**4)) ** -0.5
