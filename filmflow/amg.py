@@ -31,6 +31,21 @@ def _seeded(build, *args, **kwargs):
         np.random.set_state(state)
 
 
+def _as_csr(hierarchy):
+    """``hierarchy`` with its coarse levels' operators and transfers (A, P, R) as CSR.
+
+    pyamg's aggregation leaves them BSR, here with 1x1 blocks (one near-nullspace vector), and
+    its Gauss-Seidel on a BSR matrix runs the block kernel: on the first coarse level it cost
+    6-7x the CSR sweep of the same matrix, more than the finest level's sweep. The CSR kernel
+    does the same arithmetic (the V-cycle agrees to round-off) at a third less per V-cycle."""
+    for level in hierarchy.levels:
+        for name in ("A", "P", "R"):
+            m = getattr(level, name, None)
+            if m is not None and m.format == "bsr" and m.blocksize == (1, 1):
+                setattr(level, name, m.tocsr())
+    return hierarchy
+
+
 class LinearSolveError(RuntimeError):
     """A linear solve that did not reach its tolerance (the step that needed it is rejected)."""
 
@@ -80,7 +95,7 @@ class AssembledSolver:
         self.matrix = self.equation.matrix.matrix.tocsr(copy=True)
         self.matrix.sum_duplicates()
         self.rhs = np.array(self.equation.RHSvector, dtype=float)
-        self.hierarchy = _seeded(pyamg.smoothed_aggregation_solver, self.matrix, **self.amg_options)
+        self.hierarchy = _as_csr(_seeded(pyamg.smoothed_aggregation_solver, self.matrix, **self.amg_options))
         self.preconditioner = self.hierarchy.aspreconditioner(cycle="V")
         self.assemblies += 1
 
