@@ -203,6 +203,7 @@ class FilmEquations:
         self._h = fipy.CellVariable(mesh=mesh, name="h")
         self.face_mobility = mobility(self._h.faceValue, self.viscosity)
         self._pressure_flux_div = (self.face_mobility * self._p.faceGrad).divergence
+        self._advection = None  # advection_divergence's variables, built at its first call
 
     def set_thickness(self, h):
         """Set the film thickness the FiPy mobility M(h) is evaluated at."""
@@ -217,15 +218,20 @@ class FilmEquations:
     def advection_divergence(self, h, u, u_old, dt):
         """``div(h v_e / 2)`` with ``v_e = (u - u_old)/dt`` (zero normal velocity on mirror planes)."""
         grid = self.grid
-        v = fipy.CellVariable(mesh=grid.mesh, rank=1,
-                              value=np.stack([grid.to_fipy((a - b) / dt) for a, b in zip(u, u_old)]))
-        vf = v.faceValue.value.copy()
+        if self._advection is None:
+            # built once: FiPy's variables and the expression's tree cost more than their values
+            v = fipy.CellVariable(mesh=grid.mesh, rank=1, value=0.0)
+            vf = fipy.FaceVariable(mesh=grid.mesh, rank=1, value=0.0)
+            self._advection = (v, v.faceValue, vf, (vf * self._h.faceValue / 2).divergence)
+        v, v_faces, vf, div = self._advection
+        v.setValue(np.stack([grid.to_fipy((a - b) / dt) for a, b in zip(u, u_old)]))
+        faces = v_faces.value.copy()
         if grid.mirror_faces is not None:
-            vf[0, grid.faces_left] = 0.0
-            vf[1, grid.faces_bottom] = 0.0
+            faces[0, grid.faces_left] = 0.0
+            faces[1, grid.faces_bottom] = 0.0
+        vf.setValue(faces)
         self.set_thickness(h)
-        flux = fipy.FaceVariable(mesh=grid.mesh, rank=1, value=vf) * self._h.faceValue / 2
-        return grid.from_fipy(flux.divergence.value)
+        return grid.from_fipy(np.array(div.value))
 
     def residual(self, h, p, q, h_old, u_old, dt):
         """Paper eq 2 at the iterate: the cell residual R (m/s) and the net flux divergence
