@@ -179,7 +179,8 @@ def _compare(args):
         print(f"no step to compare: {report['sequential_status']}; {report['monolithic_status']}")
     else:
         print(f"{report['steps']} steps: max |dh|/h = {report['max_rel_diff_h']:.2e}, "
-              f"load {report['max_rel_diff_load']:.2e}; iterations {report['iterations_sequential']} "
+              f"RMS dh/h {report['max_rms_rel_diff_h']:.2e} ({report['rms_over_bound_h']:.2f} of "
+              f"steps x tolerance), load {report['max_rel_diff_load']:.2e}; iterations {report['iterations_sequential']} "
               f"fixed-point / {report['iterations_monolithic']} Newton; wall {report['wall_sequential']:.1f} s / "
               f"{report['wall_monolithic']:.1f} s; output in {args.out}")
     failed = report["monolithic_status"] != "completed" or report["sequential_status"] != "completed"

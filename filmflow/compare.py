@@ -7,6 +7,12 @@ trajectories are compared step by step at equal times. ``DIR/compare.json`` hold
 
 - ``max_rel_diff_h``: ``max |h_seq - h_mono| / h_seq`` over all steps and cells;
 - ``max_rel_diff_load``: ``max |integral q_seq dA - integral q_mono dA| / F`` over all steps;
+- ``max_rms_rel_diff_h``: the largest over steps of ``RMS over cells of (h_seq - h_mono) / h_seq``,
+  the norm both solvers converge in (the fixed point lets single cells reach 100 times its
+  tolerance, so the max norm above is not bounded by it); ``rms_bound_h``: the accumulated
+  bound after the last step, ``steps x (tolerance_sequential + tolerance_monolithic)``;
+  ``rms_over_bound_h``: the largest over steps n of the RMS difference over ``n x`` that sum
+  (agreement to steps x tolerance: <= 1; per step in ``per_step``);
 - ``t_nuc_sequential``, ``t_nuc_monolithic``: first time (s) with a dry area, as in
   :func:`filmflow.diagnostics.nucleation_time` (base-plane film below the spinodal
   thickness; null without wetting, or if it never happens);
@@ -16,7 +22,8 @@ trajectories are compared step by step at equal times. ``DIR/compare.json`` hold
   Newton and, separately, the FiPy GMRES iterations inside its preconditioner);
 - ``wall_sequential``, ``wall_monolithic``: seconds spent in the accepted steps;
 - ``tolerance_sweep`` (with ``tolerances``): the sequential scheme at each fixed-point
-  tolerance replaying the same steps, against the same monolithic trajectory (a replay has no
+  tolerance replaying the same steps, against the same monolithic trajectory (both norms and the
+  bound with that tolerance; a replay has no
   step control: it stops at its first failed step, named in ``failure``, and the entry's
   ``iterations_monolithic``/``wall_monolithic`` cover the same steps).
 
@@ -109,6 +116,22 @@ def _differences(grid, force, a, b):
     return rel_h, rel_load
 
 
+def rms_differences(a, b):
+    """Per step, ``RMS over cells of (h_a - h_b) / h_a``: the norm both solvers' tolerances
+    bound (the fixed point's change, Newton's RMS(R dt / h); the solved cells have equal areas)."""
+    return [float(np.sqrt(np.mean(((x["result"].state.h - y["result"].state.h) / x["result"].state.h) ** 2)))
+            for x, y in zip(a, b)]
+
+
+def _agreement(rms, tol_a, tol_b):
+    """The accumulated bound after step n, ``n (tol_a + tol_b)`` (each solver leaves up to its
+    tolerance per step, and a step's base state carries the earlier steps' errors on), and the
+    largest ratio of the RMS difference to it over the steps."""
+    bound = [(n + 1) * (tol_a + tol_b) for n in range(len(rms))]
+    ratio = max((d / b for d, b in zip(rms, bound)), default=None)
+    return bound, ratio
+
+
 def compare(config, out=None, tolerances=None, reference_tolerance=None, monolithic_options=None):
     """Run both schemes on ``config`` (see the module docstring); returns the compare.json
     dictionary and, when ``out`` is given, writes it and the two plots there.
@@ -155,6 +178,9 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     n = len(mono_steps)
     grid, force = seq_model.grid, seq_model.force
     rel_h, rel_load = _differences(grid, force, seq[:n], mono_steps)
+    rms_h = rms_differences(seq[:n], mono_steps)
+    tol_seq = float(config.solver.fixed_point_tolerance(config.time))
+    bound_h, bound_ratio = _agreement(rms_h, tol_seq, ref_tol)
 
     def t_nuc(steps):
         # the project's definition (filmflow.diagnostics): the first state with a dry area
@@ -165,6 +191,9 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     report = {
         "max_rel_diff_h": max(rel_h) if rel_h else None,
         "max_rel_diff_load": max(rel_load) if rel_load else None,
+        "max_rms_rel_diff_h": max(rms_h) if rms_h else None,
+        "rms_bound_h": bound_h[-1] if bound_h else None,
+        "rms_over_bound_h": bound_ratio,
         "t_nuc_sequential": t_nuc(seq[:n]),
         "t_nuc_monolithic": t_nuc(mono_steps),
         "steps": n,
@@ -182,7 +211,7 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
         "max_iterations_monolithic": max((s["result"].iterations for s in mono_steps), default=0),
         "max_load_error_monolithic": max((abs(grid.integral(s["result"].state.q) / force - 1) for s in mono_steps),
                                       default=None),
-        "tolerance_sequential": float(config.solver.fixed_point_tolerance(config.time)),
+        "tolerance_sequential": tol_seq,
         "tolerance_monolithic": float(ref_tol),
         "sequential_status": seq_message,
         "monolithic_status": "completed" if mono_failure is None else f"monolithic step failed at {mono_failure}",
@@ -191,10 +220,10 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
                   "flat": math.isinf(config.substrate.period), "end": config.time.end},
         "per_step": [{"time": s["result"].state.time, "dt": s["dt"], "fixed_point": int(s["result"].iterations),
                        "newton": int(m["result"].iterations), "krylov": int(m.get("stats", {}).get("krylov", 0)),
-                       "rel_diff_h": dh, "rel_diff_load": dl,
+                       "rel_diff_h": dh, "rel_diff_load": dl, "rms_rel_diff_h": dr, "rms_bound_h": bd,
                        "wall_sequential": s["wall"], "wall_monolithic": m["wall"],
                        "newton_history": [float(x) for x in m["result"].history]}
-                  for s, m, dh, dl in zip(seq, mono_steps, rel_h, rel_load)],
+                  for s, m, dh, dl, dr, bd in zip(seq, mono_steps, rel_h, rel_load, rms_h, bound_h)],
     }
 
     # 3. the fixed-point tolerance sweep against the same reference trajectory
@@ -203,8 +232,12 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
         model = CoupledFilm.from_config(_with_tolerance(config, tol))
         steps, failure = _replay(model, model.initial_state(), dts[:n], config.time.order)
         dh, dl = _differences(grid, force, steps, mono_steps)
+        dr = rms_differences(steps, mono_steps)
+        bound, ratio = _agreement(dr, tol, ref_tol)
         sweep.append({"tolerance": tol, "steps": len(steps), "failure": failure,
                           "max_rel_diff_h": max(dh) if dh else None, "max_rel_diff_load": max(dl) if dl else None,
+                          "max_rms_rel_diff_h": max(dr) if dr else None, "rms_bound_h": bound[-1] if bound else None,
+                          "rms_over_bound_h": ratio, "rms_rel_diff_h_per_step": dr,
                           "iterations": int(sum(s["result"].iterations for s in steps)),
                           "linear_iterations": int(model.linear_iterations), "wall": float(sum(s["wall"] for s in steps)),
                           # the reference's cost over the same steps (a replay can stop early)
