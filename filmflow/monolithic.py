@@ -12,6 +12,12 @@ with ``q = K(h - g0) - D K(1)``, ``p_f = q - Pi(h)``, ``M = h^3/(12 eta)`` on th
 ``F / area`` by construction; D is the mean of ``h - g0`` and its row is
 ``L = (D - mean(h - g0)) / l`` (l the RMS film thickness).
 
+Free operator: Newton iterates on the traction form's unknowns (q, D), the film
+``h = g0 + D + G q`` by one convolution, so that the residual is a smooth function of the
+unknowns to round-off; the Newton direction is solved for (dh, dD) and taken as
+``dq = K dh - dD K(1)`` (a traction solve on the increment only). Through a traction solve of
+h itself, the solve's error times the thick outer film's mobility was a residual floor.
+
 Newton step: solve ``J (dh, dD) = -(R, L)`` by GMRES (scipy) with the exact Jacobian-vector
 product ::
 
@@ -104,15 +110,9 @@ class MonolithicFilm:
 
     # ---------------------------------------------------------------- discrete equations
     def _fields(self, h, apex):
-        """q, p_f, w, Pi'(h) for the unknowns (h, D)."""
+        """Periodic operator: q, p_f, w, Pi'(h) for the unknowns (h, D) (q by FFT, exact)."""
         m, e = self.model, self.equations
-        u = h - m.g0
-        if m.operator_name == "free":
-            qa = e.traction(u, self.traction_rtol, self._q_guess)
-            self._q_guess = qa
-            q = qa - apex * self._k1
-        else:
-            q = e.traction(u, None) + e.mean_traction
+        q = e.traction(h - m.g0, None) + e.mean_traction
         pi, dpi = e.disjoining_pressure(h)
         return q, q - pi, h - m.g0 - apex, dpi
 
@@ -123,17 +123,31 @@ class MonolithicFilm:
         return (apex - float(g.unfold(h - m.g0).mean())) / self._length
 
     def _evaluate(self, h, apex, ctx):
-        q, p, w, dpi = self._fields(h, apex)
-        hc = h
+        """The residual at the unknowns (h, D); free: at the film the traction of h makes (its
+        conjugate-gradient solve, then :meth:`_evaluate_traction`)."""
         if self.model.operator_name == "free":
-            # the film the traction actually makes, h = g0 + D + G q (one convolution): the
-            # residual of that consistent pair has no error of the traction solve in it (with
-            # h itself, the CG's error times the thick film's mobility was a residual noise
-            # floor of ~1e-6 that stopped Newton's line search)
-            w = self.equations.compliance(q)
-            hc = self.model.g0 + apex + w
-            pi, dpi = self.equations.disjoining_pressure(hc)
-            p = q - pi
+            qa = self.equations.traction(h - self.model.g0, self.traction_rtol, self._q_guess)
+            self._q_guess = qa
+            return self._evaluate_traction(qa - apex * self._k1, apex, ctx)
+        q, p, w, dpi = self._fields(h, apex)
+        return self._pack(h, h, apex, q, p, w, dpi, ctx)
+
+    def _evaluate_traction(self, q, apex, ctx):
+        """Free operator: the residual at the traction form's unknowns (q, D), the film
+        ``h = g0 + D + G q`` by one convolution. A smooth function of (q, D) to round-off; of h
+        through a traction solve it is not (the solve's error, ~4e-13 of max|q| at rtol 1e-13,
+        times the mobility of the thick outer film, was a floor of RMS(R dt/h) ~ 1e-8 at
+        dt = 3e-4 s on the 128^2 squeeze, growing with dt, that stopped Newton's line search)."""
+        w = self.equations.compliance(q)
+        hc = self.model.g0 + apex + w
+        pi, dpi = self.equations.disjoining_pressure(hc)
+        return self._pack(hc, hc, apex, q, q - pi, w, dpi, ctx)
+
+    def _pack(self, h, hc, apex, q, p, w, dpi, ctx):
+        if not np.all(hc > 0):
+            nan = float("nan")
+            return {"h": h, "hc": hc, "apex": apex, "q": q, "p": p, "w": w, "dpi": dpi, "r": None,
+                    "net_div": None, "load": nan, "residual": nan, "norm": nan}
         r, net_div = self.equations.residual(hc, p, q, ctx["h_old"], ctx["u_old"], ctx["dt"])
         load = self._load_row(h, apex, q)
         res = float(np.sqrt(np.mean((r * ctx["dt"] / hc) ** 2)))
@@ -233,6 +247,9 @@ class MonolithicFilm:
                    "u_old": m.tangential_displacement(state.q) if m.surface_velocity else None}
         self._length = float(np.sqrt(np.mean(start.h**2)))
         self._q_guess = None
+        # free operator: Newton iterates on the traction form's (q, D), from the traction of
+        # the start's film (the only traction solve of the state itself)
+        free = m.operator_name == "free"
         it = self._evaluate(start.h.copy(), float(start.apex), ctx)
         history, loads, etas, steps = [it["residual"]], [it["load"]], [], []
         previous_norm, eta = None, 1e-2
@@ -276,19 +293,27 @@ class MonolithicFilm:
             # line search: h stays positive (at most 90% of the way to h = 0), then Armijo
             shrinking = dh < 0
             lam = min(1.0, 0.9 * float(np.min(it["h"][shrinking] / -dh[shrinking]))) if shrinking.any() else 1.0
+            if free:
+                # the traction form's step: dq = K dh - dD K(1), a solve on the increment (its
+                # error falls with the increment; q itself is never re-solved)
+                try:
+                    dq = self.equations.traction(dh, self.jvp_rtol) - dD * self._k1
+                except RuntimeError as err:
+                    return fail(f"linear solve failed: {err}", it)
             for _ in range(self.line_search_steps):
-                trial = self._evaluate(it["h"] + lam * dh, it["apex"] + lam * dD, ctx)
+                if free:
+                    trial = self._evaluate_traction(it["q"] + lam * dq, it["apex"] + lam * dD, ctx)
+                else:
+                    trial = self._evaluate(it["h"] + lam * dh, it["apex"] + lam * dD, ctx)
                 if np.isfinite(trial["norm"]) and trial["norm"] <= (1 - 1e-4 * lam) * it["norm"]:
                     break
                 lam *= 0.5
             else:
                 history.append(trial["residual"])
                 loads.append(trial["load"])
-                # typically the residual's evaluation noise (the free traction is a CG solve
-                # to rtol 1e-13; M ~ h^3 of the thick outer film amplifies its error) ~ 1e-10 dt/1e-4 s
                 return fail(f"line search failed at Newton iteration {k + 1} (GMRES info {info}, "
-                            f"forcing {eta:.1e}; residual {it['residual']:.2e}: at the residual's noise "
-                            f"floor if that is near the tolerance {self.tolerance:.1e})", it)
+                            f"forcing {eta:.1e}; residual {it['residual']:.2e}, tolerance "
+                            f"{self.tolerance:.1e})", it)
             steps.append(lam)
             previous_norm = it["norm"]
             it = trial
