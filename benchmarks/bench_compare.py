@@ -1,6 +1,7 @@
-"""Sequential fixed point against the monolithic Newton reference (issue 6), three cases.
+"""Sequential fixed point against the monolithic Newton reference, three cases.
 
     PYTHONPATH=. python benchmarks/bench_compare.py [rigid] [hertz] [dewetting] [--out DIR]
+        [--cells N] [--tolerances 1e-4,1e-6] [--reference-tolerance 1e-10]
 
 - ``rigid``: the rigid-sphere squeeze (Taylor), undeformed start, 1 um gap, 32^2 quarter
   cells; secant (sequential) against Newton on the apex equation (monolithic).
@@ -9,7 +10,10 @@
   against the Newton reference at 1e-8.
 - ``dewetting``: partial wetting (theta = 30 deg, h* = 50 nm, a 60 deg defect at the
   origin) on a pillar array (d_p = 25 um, a = 50 um, the paper's contact pressure), 32^2
-  quarter cells (the pillar edge widened to 10 um to be resolved), to 0.5 s: past nucleation.
+  quarter cells (the pillar edge widened to 4 dx, 10 um, to be resolved), to 0.5 s: past
+  nucleation. ``--cells N`` sets the full-domain cells of this case (edge width 4 dx).
+
+``--tolerances`` replaces a case's fixed-point sweep, ``--reference-tolerance`` sets Newton's.
 
 Each case writes DIR/<case>/compare.json and the two plots; a table is printed at the end.
 Runs take ~1 min (rigid, hertz) and several minutes (dewetting) on one core.
@@ -48,10 +52,9 @@ def hertz():
     }), [1e-4, 1e-6, 1e-8]
 
 
-def dewetting():
+def dewetting(cells=64):
     a = 50e-6
     radius = a / 0.125  # the paper's a/R: p0 = 145 kPa
-    cells = 64
     return Config.from_dict({
         "elastomer": {"radius": radius},
         "load": {"force": 4 * E_STAR * a**3 / (3 * radius)},
@@ -76,23 +79,30 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("cases", nargs="*", help=f"any of {', '.join(CASES)} (default: all)")
     parser.add_argument("--out", default="/tmp/bench_compare")
+    parser.add_argument("--cells", type=int, default=64, help="full-domain cells of the dewetting case")
+    parser.add_argument("--tolerances", help="fixed-point tolerances of the sweep, comma-separated")
+    parser.add_argument("--reference-tolerance", type=float, help="Newton's tolerance")
     args = parser.parse_args(argv)
     unknown = set(args.cases) - set(CASES)
     if unknown:
         parser.error(f"unknown case(s) {sorted(unknown)}; choose from {list(CASES)}")
     reports = {}
     for name in args.cases or list(CASES):
-        config, tolerances = CASES[name]()
+        config, tolerances = CASES[name](args.cells) if name == "dewetting" else CASES[name]()
+        if args.tolerances is not None:
+            tolerances = [float(t) for t in args.tolerances.split(",") if t.strip()]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # FiPy's DivergenceWarning of inner solves that stop at maxit
-            report = compare(config, pathlib.Path(args.out) / name, tolerances=tolerances)
+            report = compare(config, pathlib.Path(args.out) / name, tolerances=tolerances,
+                             reference_tolerance=args.reference_tolerance)
         reports[name] = report
         print(f"{name}: {report['sequential_status']}; {report['monolithic_status']}", file=sys.stderr)
-    print("| case | steps | max dh/h | max dload/F | fixed-point it (max/step) | Newton it (max/step) "
+    print("| case | steps | max dh/h | RMS dh/h (/ steps x tol) | max dload/F | fixed-point it (max/step) | Newton it (max/step) "
           "| Krylov seq / Newton GMRES (precon) | wall seq / mono (s) | t_nuc seq / mono (s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name, r in reports.items():
-        print(f"| {name} | {r['steps']} | {_g(r['max_rel_diff_h'])} | {_g(r['max_rel_diff_load'])} "
+        print(f"| {name} | {r['steps']} | {_g(r['max_rel_diff_h'])} "
+              f"| {_g(r['max_rms_rel_diff_h'])} ({_g(r['rms_over_bound_h'], '.2f')}) | {_g(r['max_rel_diff_load'])} "
               f"| {r['iterations_sequential']} ({r['max_iterations_sequential']}) "
               f"| {r['iterations_monolithic']} ({r['max_iterations_monolithic']}) "
               f"| {r['linear_iterations_sequential']} / {r['linear_iterations_monolithic']} "
@@ -101,6 +111,7 @@ def main(argv=None):
               f"| {_g(r['t_nuc_sequential'], '.4g')} / {_g(r['t_nuc_monolithic'], '.4g')} |")
         for s in r["tolerance_sweep"]:
             print(f"|   fixed point tol {s['tolerance']:.0e} | {s['steps']} | {_g(s['max_rel_diff_h'])} "
+                  f"| {_g(s['max_rms_rel_diff_h'])} ({_g(s['rms_over_bound_h'], '.2f')}) "
                   f"| {_g(s['max_rel_diff_load'])} | {s['iterations']} | | {s['linear_iterations']} / | "
                   f"{s['wall']:.1f} / | |")
     print(json.dumps({k: {key: v for key, v in r.items() if key != "per_step"} for k, r in reports.items()},
