@@ -32,8 +32,10 @@ point's film form, applied as one AMG V-cycle);
 ``j = dR/dD``, ``l^T v = integral(K(1) v) / F`` (K symmetric), ``d = dL/dD`` and the scalar
 Schur complement ``d - l^T A^-1 j``. Forcing
 terms: Eisenstat-Walker (choice 2); a backtracking line search on the residual norm that
-keeps h > 0. Converged when ``RMS(R dt / h) < tolerance`` (CoupledFilm's criterion) and
-``|L| < tolerance``.
+keeps h > 0. Converged when ``RMS(R dt / h) < tolerance`` and ``|L| < tolerance``: ``R dt / h``
+weighs an error of h of wavenumber k by ``1 + dt M E* k^3 / 2 >= 1``, so the test bounds the
+RMS relative error of h by the tolerance, the norm the fixed point's change measures (with no
+floor in the residual it is attainable to ~1e-12).
 
 The rigid sphere (no elastomer, h = D + g0) is one scalar equation
 ``D - D_n - dt F / Phi(D) = 0``; it is solved by Newton with ``Phi'(D)`` from a forward
