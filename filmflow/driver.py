@@ -252,6 +252,24 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                 base, dt_solve = control.problem(state, dt_try)
                 try:
                     result = model.step(base, dt_solve, guess)
+                    if guess is not None and retries == 0 and not result.converged and result.stalled:
+                        # the extrapolated guess can start the fixed point where it does not
+                        # contract (the paper-scale case just after nucleation stalls from it and
+                        # converges in 7 iterations from the last state, docs/numerics.md 5.1):
+                        # the first attempt of a step that stalls from it is retried from the last
+                        # state before the step is shortened
+                        predicted = result
+                        result = model.step(base, dt_solve, state)
+                        with deferred_signals():
+                            summary.iterations += int(predicted.iterations)
+                            summary.rejected += 1
+                            summary.rejections.append({
+                                "time": float(state.time), "dt": float(dt_try),
+                                "iterations": int(predicted.iterations),
+                                "reason": f"{predicted.message or 'no convergence'} (from the predictor; "
+                                          f"retried from the last state)"})
+                            bar.note(f"step {summary.steps + 1} {at} (dt = {dt_try:.3g} s): no convergence from the "
+                                     f"predictor in {predicted.iterations} iterations; retried from the last state")
                     ok = result.converged and _finite(result.state)
                     reason = result.message or ("non-finite values in the new state" if result.converged
                                                 else f"no convergence in {result.iterations} iterations "

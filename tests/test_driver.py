@@ -422,3 +422,36 @@ def test_a_model_without_a_configuration_is_refused_with_the_way_to_build_one():
     assert model.initial_state().time == 0.0  # whole without a config: its start is its own
     with pytest.raises(ValueError, match=r"CoupledFilm\.from_config"):
         run(model)
+
+
+class PredictorStallDouble(ExponentialDecayDouble):
+    """After ``after`` (s) a step started from the extrapolated guess (a state at the new time)
+    does not converge at any dt, while the same step started from the last state does: the
+    fixed point's stall from the predictor at the paper scale just after nucleation."""
+
+    def __init__(self, config, after, **kw):
+        super().__init__(config, **kw)
+        self.after, self.returned = after, []
+
+    def step(self, state, dt, guess=None):
+        result = super().step(state, dt, guess)
+        from_predictor = guess is not None and guess.time > state.time + 0.5 * dt
+        if state.time >= self.after and from_predictor:
+            result = StepResult(result.state, dt, False, iterations=12, residual=1e-3, outflow=0.0,
+                                message="the fixed point stalls", stalled=True)
+        self.returned.append(result.iterations)
+        return result
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_a_step_that_stalls_from_the_predictor_is_retried_from_the_last_state(tmp_path, order):
+    model = PredictorStallDouble(config(order=order, end=0.5), after=0.1)
+    with RunWriter(tmp_path, model.config) as w:
+        s = run(model, w)
+    # without the retry every step after 0.1 s fails at every dt and the run is stopped
+    assert s.status == "completed" and s.final_state.time == pytest.approx(0.5, rel=1e-12)
+    retried = [r for r in s.rejections if "retried from the last state" in r["reason"]]
+    assert retried and all(r["time"] + r["dt"] >= 0.1 and r["iterations"] == 12 for r in retried)
+    assert s.rejected == len(s.rejections) == len(retried)
+    # the wasted attempts are counted: every call's iterations are in the total
+    assert s.iterations == sum(model.returned) and len(model.returned) == s.steps + len(retried)
