@@ -238,6 +238,13 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
         dt, retries = T.dt_initial, 0
     else:
         dt, retries = checkpoint["driver"]["dt"], checkpoint["driver"]["retries"]
+    def reject(at, dt_try, iterations, reason):
+        """Record a rejected attempt from the current state (counters, summary, progress)."""
+        summary.rejected += 1
+        summary.rejections.append({"time": float(state.time), "dt": float(dt_try), "iterations": iterations,
+                                   "reason": reason})
+        bar.note(f"step {summary.steps + 1} rejected {at} (dt = {dt_try:.3g} s, {iterations} iterations): {reason}")
+
     with kept_interrupts() as interrupts:
         try:
             while T.end - state.time > 1e-12 * T.end:
@@ -262,14 +269,8 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                         result = model.step(base, dt_solve, state)
                         with deferred_signals():
                             summary.iterations += int(predicted.iterations)
-                            summary.rejected += 1
-                            summary.rejections.append({
-                                "time": float(state.time), "dt": float(dt_try),
-                                "iterations": int(predicted.iterations),
-                                "reason": f"{predicted.message or 'no convergence'} (from the predictor; "
-                                          f"retried from the last state)"})
-                            bar.note(f"step {summary.steps + 1} {at} (dt = {dt_try:.3g} s): no convergence from the "
-                                     f"predictor in {predicted.iterations} iterations; retried from the last state")
+                            reject(at, dt_try, int(predicted.iterations),
+                                   f"{predicted.message} (from the predictor; retried from the last state)")
                     ok = result.converged and _finite(result.state)
                     reason = result.message or ("non-finite values in the new state" if result.converged
                                                 else f"no convergence in {result.iterations} iterations "
@@ -295,11 +296,7 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                         if not accepted:
                             reason = f"local error {control.last_error:.3g} > time.tolerance = {control.tolerance:g}"
                     if not ok or not accepted:
-                        summary.rejected += 1
-                        summary.rejections.append({"time": float(state.time), "dt": float(dt_try),
-                                                   "iterations": attempt_iterations, "reason": reason})
-                        bar.note(f"step {summary.steps + 1} rejected {at} (dt = {dt_try:.3g} s, "
-                                 f"{attempt_iterations} iterations): {reason}")
+                        reject(at, dt_try, attempt_iterations, reason)
                         retries += 1
                         dt = control.failed(dt_try) if not ok else dt_next
                         if retries > T.max_retries or dt < T.dt_min:
