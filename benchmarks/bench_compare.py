@@ -23,13 +23,13 @@ import argparse
 import json
 import pathlib
 import sys
-import warnings
 
+from elastic import constants
+from elastic.reference import contact_modulus, hertz_force
 from filmflow.compare import compare
 from filmflow.config import Config
 
-E, NU = 1.365e6, 0.499
-E_STAR = E / (1 - NU**2)
+E_STAR = contact_modulus(constants.YOUNG, constants.POISSON)  # Pa, the paper's elastomer
 
 
 def rigid():
@@ -57,7 +57,7 @@ def dewetting(cells=64):
     radius = a / 0.125  # the paper's a/R: p0 = 145 kPa
     return Config.from_dict({
         "elastomer": {"radius": radius},
-        "load": {"force": 4 * E_STAR * a**3 / (3 * radius)},
+        "load": {"force": hertz_force(a, radius, E_STAR)},
         "substrate": {"period": 25e-6, "rows": 6, "pillar_radius": 3.5e-6, "pillar_height": 1e-6,
                       "edge_width": 4 * 160e-6 / cells},
         "domain": {"half_width": 80e-6, "cells": cells, "symmetry": "quarter"},
@@ -91,10 +91,8 @@ def main(argv=None):
         config, tolerances = CASES[name](args.cells) if name == "dewetting" else CASES[name]()
         if args.tolerances is not None:
             tolerances = [float(t) for t in args.tolerances.split(",") if t.strip()]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # FiPy's DivergenceWarning of inner solves that stop at maxit
-            report = compare(config, pathlib.Path(args.out) / name, tolerances=tolerances,
-                             reference_tolerance=args.reference_tolerance)
+        report = compare(config, pathlib.Path(args.out) / name, tolerances=tolerances,
+                         reference_tolerance=args.reference_tolerance)
         reports[name] = report
         print(f"{name}: {report['sequential_status']}; {report['monolithic_status']}", file=sys.stderr)
     print("| case | steps | max dh/h | RMS dh/h (/ steps x tol) | max dload/F | fixed-point it (max/step) | Newton it (max/step) "

@@ -3,8 +3,6 @@ steps x tolerance in the norm both converge in (RMS over cells of the relative d
 in proportion to the tolerance; Newton's residual has no floor above its tolerances (it
 iterates on the traction form's (q, D), so no traction solve of the state enters it)."""
 
-import warnings
-
 import numpy as np
 import pytest
 
@@ -26,9 +24,7 @@ def soft_squeeze(end=2e-3):
 
 
 def test_reference_completes_every_step_and_agrees_in_proportion_to_the_tolerance():
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        report = compare(soft_squeeze(), tolerances=[1e-4, 1e-7], reference_tolerance=1e-11)
+    report = compare(soft_squeeze(), tolerances=[1e-4, 1e-7], reference_tolerance=1e-11)
     # Newton replays every step the fixed point accepted, each converged to its own tolerance
     assert report["monolithic_status"] == "completed", report["monolithic_status"]
     assert report["steps"] == report["steps_sequential"] >= 8
