@@ -17,15 +17,11 @@ import math
 import time
 
 import filmflow
-from elastic import contact_modulus
+from elastic import constants
+from elastic.reference import contact_modulus, hertz_force
 from filmflow.config import Config
 
-E_STAR_PAPER = contact_modulus(1.365e6, 0.499)  # Pa, the paper's elastomer
-
-
-def _load_for(contact_radius, radius, modulus=E_STAR_PAPER):
-    """Hertz: F = 4 E* a^3 / (3 R) (N) for the contact radius a (m)."""
-    return 4 * modulus * contact_radius**3 / (3 * radius)
+E_STAR_PAPER = contact_modulus(constants.YOUNG, constants.POISSON)  # Pa, the paper's elastomer
 
 
 def base(contact_radius=25e-6, radius=0.2e-3, half_width=None, dx=0.625e-6, symmetry="quarter"):
@@ -34,7 +30,7 @@ def base(contact_radius=25e-6, radius=0.2e-3, half_width=None, dx=0.625e-6, symm
     cells = 2 * math.ceil(half_width / dx - 1e-9)
     return Config.default().updated({
         "elastomer": {"radius": radius},
-        "load": {"force": _load_for(contact_radius, radius)},
+        "load": {"force": hertz_force(contact_radius, radius, E_STAR_PAPER)},
         "substrate": {"period": math.inf, "edge_width": 2.5e-6},
         "domain": {"half_width": half_width, "cells": cells, "symmetry": symmetry},
         "time": {"start": "hertz", "initial_gap": 0.3e-6, "end": 1.0, "stop_at_edge": True},
