@@ -12,7 +12,9 @@ dx = 0.625 um; the contact-line zone E* h*^2 / W = 1.54 um over 2.5 cells), quar
   minutes per case.
 - ``medium``: a = 80 um (R = 0.64 mm), 205^2 cells on the quarter: 10-20 minutes per case.
 - ``full``: the paper's a = 250 um (R = 2 mm, F = 18.9 mN): 410k cells on the quarter, about
-  an hour per case on one core.
+  an hour and a half to nucleation per case on one core. Its array ends inside the contact
+  spot, at :data:`ARRAY_EXTENT` a, as the paper's does; the smaller settings' arrays cover the
+  domain.
 
 (The coarse ``quick`` setting of earlier versions widened the pillar edge to 6.7 um and put 0.9
 cells across the contact-line zone; it is retired.)
@@ -48,6 +50,14 @@ FIGURE5_LEVELS = {"full": (20, 40, 60, 80, 100), "medium": (10, 20, 30, 40, 60),
 # thicker than the spinodal from a 5 um spot; (4, 3) has 0.63 W/h*).
 ISOTHERM = {"adhesion_energy": 0.0, "exponents": (4.0, 3.0), "precursor": 50e-9}
 
+ARRAY_EXTENT = 0.5
+"""Half width of the pillar array of the ``full`` setting over the contact radius a. The paper's
+array ends inside the contact spot (its Fig. 8 shows film outside the array but inside the
+spot) but the paper does not give its extent; the criteria (docs/calibration.md section 7): the
+array holds the spot to the paper's last Fig. 5 moment, r_cl = 100 h_p = 0.4 a on the axis, and
+ends inside r = 0.61 a, the innermost film that dries by itself on the flat substrate (the
+drained rim of the contact, section 4); 0.5 a is the middle."""
+
 SETTINGS = {
     # contact radius a (m), pillar edge s_p (m), cell size (m), end time (s) (a dict setting may
     # also give adhesion_energy, exponents and precursor in place of ISOTHERM's); the largest
@@ -57,12 +67,15 @@ SETTINGS = {
     # point's tolerance, a tenth of the local time error time.tolerance = 1e-3 (the ratio of
     # CVODE's nonlinear test, config.NONLINEAR_OVER_LOCAL_ERROR). The runs that chose them:
     # docs/numerics.md section 2 and docs/benchmarks.md section 3
+    # array_extent: the pillar array's half width over a (None: the array covers the domain).
+    # The smaller contacts cannot meet both criteria of ARRAY_EXTENT (their Fig. 5 moments reach
+    # beyond 0.61 a), so their arrays cover the domain and their drained rims dry between pillars
     "small": {"contact_radius": 40e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "end": 5.0,
-              "dt_max": 0.1, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4},
+              "dt_max": 0.1, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4, "array_extent": None},
     "medium": {"contact_radius": 80e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "end": 20.0,
-               "dt_max": 0.3, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4},
+               "dt_max": 0.3, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4, "array_extent": None},
     "full": {"contact_radius": 250e-6, "edge_width": 2.5e-6, "dx": 0.625e-6, "end": 60.0,
-             "dt_max": 1.0, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4},
+             "dt_max": 1.0, "linear_tolerance": 1e-1, "solver_tolerance": 1e-4, "array_extent": ARRAY_EXTENT},
 }
 
 
@@ -79,6 +92,13 @@ def _settings(setting):
     return SETTINGS[setting]
 
 
+def array_rows(period, contact_radius, extent=ARRAY_EXTENT):
+    """Pillar rows of the paper's array of period ``period`` (m) under a contact of radius
+    ``contact_radius`` (m): the largest even number whose half width ``rows * period / 2`` is at
+    most ``extent * contact_radius``, and at least 2 (one unit cell round the origin)."""
+    return max(2, 2 * math.floor(extent * contact_radius / period + 1e-9))
+
+
 def case_config(period, setting="small"):
     """The :class:`Config` of the paper case with pillar period ``period`` (m, inf = flat), at
     the ``small`` or ``full`` :data:`SETTINGS`, or at ``setting`` (a dict with the same keys)."""
@@ -90,8 +110,9 @@ def case_config(period, setting="small"):
     half_width = 1.6 * a
     substrate = {"pillar_radius": PILLAR_RADIUS, "pillar_height": PILLAR_HEIGHT, "edge_width": s["edge_width"]}
     if math.isfinite(period):
-        # the array covers the domain; at least one unit cell (2 rows) round the origin
-        rows = max(2, 2 * math.ceil(half_width / period - 1e-9))
+        extent = s.get("array_extent")
+        # None: the array covers the domain (at least one unit cell, 2 rows, round the origin)
+        rows = max(2, 2 * math.ceil(half_width / period - 1e-9)) if extent is None else array_rows(period, a, extent)
         half_width = max(half_width, rows * period / 2)
         substrate.update(period=period, rows=rows)
     cells = 2 * math.ceil(half_width / s["dx"])

@@ -23,8 +23,16 @@ def test_cases_keep_the_paper_material_array_and_contact_pressure(period, settin
     if math.isfinite(period):
         s = cfg.substrate
         assert (s.period, s.pillar_radius, s.pillar_height, s.edge_width) == (period, 3.5e-6, 1e-6, 2.5e-6)
-        # the array covers the domain, with the origin at a unit-cell centre
-        assert s.rows % 2 == 0 and s.rows * period >= 2 * cfg.domain.half_width - 1e-12
+        assert s.rows % 2 == 0  # the origin at a unit-cell centre
+        if setting == "full":
+            # the array ends inside the contact (<= 0.5 a) and holds the spot to the paper's last
+            # Fig. 5 moment, r_cl = 100 h_p = 0.4 a
+            a = cfg.hertz_contact_radius
+            assert s.rows * period / 2 <= 0.5 * a * (1 + 1e-9)
+            assert s.rows * period / 2 >= 0.4 * a * (1 - 1e-9)
+        else:
+            # the array covers the domain
+            assert s.rows * period >= 2 * cfg.domain.half_width - 1e-12
     else:
         assert cfg.substrate.flat
     assert cfg.domain.half_width > 1.5 * cfg.hertz_contact_radius
