@@ -24,12 +24,8 @@ import json
 import pathlib
 import sys
 
-from elastic import constants
-from elastic.reference import contact_modulus, hertz_force
-from filmflow.compare import compare
+from filmflow.compare import compare, pillar_dewetting
 from filmflow.config import Config
-
-E_STAR = contact_modulus(constants.YOUNG, constants.POISSON)  # Pa, the paper's elastomer
 
 
 def rigid():
@@ -53,19 +49,7 @@ def hertz():
 
 
 def dewetting(cells=64):
-    a = 50e-6
-    radius = a / 0.125  # the paper's a/R: p0 = 145 kPa
-    return Config.from_dict({
-        "elastomer": {"radius": radius},
-        "load": {"force": hertz_force(a, radius, E_STAR)},
-        "substrate": {"period": 25e-6, "rows": 6, "pillar_radius": 3.5e-6, "pillar_height": 1e-6,
-                      "edge_width": 4 * 160e-6 / cells},
-        "domain": {"half_width": 80e-6, "cells": cells, "symmetry": "quarter"},
-        "time": {"end": 0.5, "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": 0.05},
-        "solver": {"max_iterations": 80},
-        "wetting": {"enabled": True, "contact_angle": 30.0, "surface_tension": 0.022, "precursor": 50e-9},
-        "defect": {"enabled": True, "radius": 5e-6, "contact_angle": 60.0, "edge_width": 2e-6},
-    }), []
+    return pillar_dewetting(cells), []
 
 
 CASES = {"rigid": rigid, "hertz": hertz, "dewetting": dewetting}

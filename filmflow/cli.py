@@ -183,6 +183,10 @@ def _compare(args):
               f"steps x tolerance), load {report['max_rel_diff_load']:.2e}; iterations {report['iterations_sequential']} "
               f"fixed-point / {report['iterations_monolithic']} Newton; wall {report['wall_sequential']:.1f} s / "
               f"{report['wall_monolithic']:.1f} s; output in {args.out}")
+        local = report["local"]
+        if local["steps"]:
+            print(f"each step from the fixed point's own state: RMS dh/h up to {local['max_over_tolerance']:.2f} x "
+                  f"(median {local['median_over_tolerance']:.2f} x) the two tolerances; {local['status']}")
     failed = report["monolithic_status"] != "completed" or report["sequential_status"] != "completed"
     return 1 if failed else 0
 

@@ -25,7 +25,13 @@ trajectories are compared step by step at equal times. ``DIR/compare.json`` hold
   tolerance replaying the same steps, against the same monolithic trajectory (both norms and the
   bound with that tolerance; a replay has no
   step control: it stops at its first failed step, named in ``failure``, and the entry's
-  ``iterations_monolithic``/``wall_monolithic`` cover the same steps).
+  ``iterations_monolithic``/``wall_monolithic`` cover the same steps);
+- ``local``: each accepted step solved by Newton from the fixed point's own state and history
+  (independent steps): per step the RMS of (h_seq - h_mono) / h_seq, which the two
+  tolerances bound (``max_over_tolerance`` <= 1: each step solved to its tolerance), and
+  ``growth_over_local_sum``, the trajectories' final difference over the sum of those local
+  differences (> 1: the earlier steps' errors grew along the trajectory, as a perturbation
+  of an unstable film does).
 
 Plots (matplotlib figures, no pyplot): ``compare_diff.png`` (differences against time) and
 ``convergence.png`` (residual against iteration for the step the fixed point found hardest).
@@ -68,6 +74,31 @@ class _Recorder:
         return result
 
 
+def pillar_dewetting(cells=64):
+    """The comparison's dewetting case: a dry spot past nucleation on a pillar array at the
+    paper's contact pressure (a = 50 um, R = 0.4 mm, d_p = 25 um, r_p = 3.5 um, h_p = 1 um,
+    theta = 30 deg, h* = 50 nm, a 5 um defect of 60 deg), to t = 0.5 s, on ``cells`` full cells
+    over +-80 um with the pillar edge widened to 4 cells (resolved)."""
+    from elastic import constants
+    from elastic.reference import contact_modulus, hertz_force
+
+    from .config import Config
+
+    a = 50e-6
+    radius = a / 0.125
+    return Config.from_dict({
+        "elastomer": {"radius": radius},
+        "load": {"force": hertz_force(a, radius, contact_modulus(constants.YOUNG, constants.POISSON))},
+        "substrate": {"period": 25e-6, "rows": 6, "pillar_radius": 3.5e-6, "pillar_height": 1e-6,
+                      "edge_width": 4 * 160e-6 / cells},
+        "domain": {"half_width": 80e-6, "cells": cells, "symmetry": "quarter"},
+        "time": {"end": 0.5, "start": "hertz", "initial_gap": 0.3e-6, "dt_initial": 1e-4, "dt_max": 0.05},
+        "solver": {"max_iterations": 80},
+        "wetting": {"enabled": True, "contact_angle": 30.0, "surface_tension": 0.022, "precursor": 50e-9},
+        "defect": {"enabled": True, "radius": 5e-6, "contact_angle": 60.0, "edge_width": 2e-6},
+    })
+
+
 def check_tolerance(name, value):
     """``value`` as a float in (0, 1) (a relative tolerance); ValueError naming ``name`` otherwise."""
     try:
@@ -83,15 +114,16 @@ def _with_tolerance(config, tolerance):
     return dataclasses.replace(config, solver=dataclasses.replace(config.solver, tolerance=float(tolerance)))
 
 
-def _replay(model, initial, dts, order, stats=None):
+def _replay(model, initial, dts, order, stats=None, states=None):
     """Step ``model`` from ``initial`` through ``dts`` by the backward differences of ``order``
     (the driver's: the same base states, from this trajectory's own history); stops at the
-    first failed step."""
+    first failed step. With ``states`` (one per step), each step starts instead from the given
+    trajectory's state and history: the steps are then independent (a local comparison)."""
     from .stepcontrol import StepController
 
     out, state, failure = [], initial, None
     control = StepController(order=order)
-    for dt in dts:
+    for k, dt in enumerate(dts):
         t0 = _time.perf_counter()
         base, dt_solve = control.problem(state, dt)
         result = model.step(base, dt_solve, state)
@@ -104,7 +136,7 @@ def _replay(model, initial, dts, order, stats=None):
             entry["stats"] = dict(stats())
         out.append(entry)
         control.accept(state)
-        state = result.state
+        state = result.state if states is None else states[k]
     return out, failure
 
 
@@ -132,13 +164,14 @@ def _agreement(rms, tol_a, tol_b):
     return bound, ratio
 
 
-def compare(config, out=None, tolerances=None, reference_tolerance=None, monolithic_options=None):
+def compare(config, out=None, tolerances=None, reference_tolerance=None, monolithic_options=None, local=True):
     """Run both schemes on ``config`` (see the module docstring); returns the compare.json
     dictionary and, when ``out`` is given, writes it and the two plots there.
 
     ``reference_tolerance``: the monolithic solver's tolerance (default: the smallest of
     ``solver.tolerance`` and ``tolerances``). ``tolerances``: fixed-point tolerances for the
-    sweep. ``monolithic_options``: keyword arguments of :class:`MonolithicFilm`.
+    sweep. ``monolithic_options``: keyword arguments of :class:`MonolithicFilm`. ``local``: also
+    solve each accepted step by Newton from the fixed point's own state (``report["local"]``).
     """
     from .coupling import CoupledFilm
     from .driver import RunError, run
@@ -225,6 +258,27 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
                        "newton_history": [float(x) for x in m["result"].history]}
                   for s, m, dh, dl, dr, bd in zip(seq, mono_steps, rel_h, rel_load, rms_h, bound_h)],
     }
+
+    # 2b. the local comparison: Newton solves each accepted step from the fixed point's own
+    # state and history, so the difference is that one step's solver error, not the earlier
+    # steps' errors carried on (and amplified where the film is unstable) along the trajectory
+    local_steps, local_failure = [], None
+    if local:
+        local_steps, local_failure = _replay(mono, recorder.initial, dts[:n], config.time.order,
+                                             states=[s["result"].state for s in seq[:n]])
+    rms_local = rms_differences(seq[:len(local_steps)], local_steps)
+    step_tol = tol_seq + ref_tol
+    report["local"] = {
+        "steps": len(local_steps),
+        "status": "completed" if local_failure is None else f"monolithic step failed at {local_failure}",
+        "max_rms_rel_diff_h": max(rms_local) if rms_local else None,
+        "max_over_tolerance": max(rms_local) / step_tol if rms_local else None,
+        "median_over_tolerance": float(np.median(rms_local)) / step_tol if rms_local else None,
+        "rms_rel_diff_h_per_step": rms_local,
+        # how far the trajectories' difference outgrew the sum of the steps' own errors
+        "growth_over_local_sum": (rms_h[len(rms_local) - 1] / sum(rms_local)
+                                  if rms_local and sum(rms_local) > 0 else None),
+    } if local else None
 
     # 3. the fixed-point tolerance sweep against the same reference trajectory
     sweep = []
