@@ -21,16 +21,17 @@ residual R of paper eq 2 is exact at every iterate. Each iteration:
 3. Anderson mixing of (q, D) over the last ``anderson_depth`` iterates, the least squares
    taken in the relative change of h.
 
-Converged when the change ``RMS(dh / h)`` is below ``tolerance`` (and its largest cell below
-``max_norm_factor`` times that), and the residual's guard holds: the relative mass balance
-``sum(R dt) / sum(h)`` over patches of ``patch_fraction L`` (L the domain's half-width; one cell,
-``R dt / h``, up to 128^2 full cells), RMS over the patches below ``residual_factor * tolerance``
-and the largest patch below ``max_norm_factor`` times that (RMS alone let single cells sit at
-12-27x the tolerance). The change is the increment, the residual through the preconditioner:
-near the solution it is the error of h, within a factor 1-3 (traced against tightly converged
-steps). The residual weighs an error of wavenumber k by ``1 + dt M E* k^3 / 2``, the cube of the
-grid's wavenumber: held to the tolerance cell by cell it over-solved the grid-scale modes (4x
-the error at 128^2, ~100x at 1024^2) and made the count grow with the grid. The balance of a
+Converged when the error the change ``RMS(dh / h)`` implies, ``change / (1 - rho)`` at the
+contraction rate rho of the last two changes (RATE_MAX), is below ``tolerance`` (and the
+change's largest cell below ``max_norm_factor`` times that), and the residual's guard holds:
+the relative mass balance ``sum(R dt) / sum(h)`` over patches of ``patch_fraction L`` (L the
+domain's half-width; one cell, ``R dt / h``, up to 128^2 full cells), RMS over the patches below
+``residual_factor * tolerance`` and the largest patch below ``max_norm_factor`` times that (RMS
+alone let single cells sit at 12-27x the tolerance). The change is the increment, the residual
+through the preconditioner: near the solution the error of h is the sum of the increments still
+to come. The residual weighs an error of wavenumber k by ``1 + dt M E* k^3 / 2``, the cube of
+the grid's wavenumber: held to the tolerance cell by cell it over-solved the grid-scale modes
+(4x the error at 128^2, ~100x at 1024^2) and made the count grow with the grid. The balance of a
 patch of fixed size keeps the long waves, where the residual is the error itself and the change
 (through a local stiffness too stiff there) under-reads it, and drops the grid-scale modes the
 change already measures; weighed by volume, it does not let the dry cells (h ~ h*) decide
@@ -140,6 +141,17 @@ STALL_MARGIN = 1.5
 
 # the traction form's penalty factor on the thin cells (dq = 0 there)
 PENALTY = 1e6
+
+# The change (the increment not yet taken) under-reads the error of the iterate it is
+# computed at by the increments still to come, a geometric series at the contraction rate
+# rho: error ~ change / (1 - rho) (the stopping test of Hairer and Wanner's simplified Newton
+# iteration). Measured against Newton from the same states, the plain change test left each
+# step's error at 1.0x (median) to 2.2x its tolerance on pillar dewetting. rho is the ratio of
+# the last two changes (FIRST_RATE at a step's first iteration: a step carries no state to the
+# next, so a resumed run repeats an uninterrupted one), capped at RATE_MAX, beyond which the
+# estimate means nothing.
+FIRST_RATE = 0.5
+RATE_MAX = 0.9
 
 # A stalled iteration (its contraction too slow to reach the tolerance in the iterations left,
 # or out of iterations) whose best iterate met every test to STALL_ACCEPT times the tolerance
@@ -407,6 +419,7 @@ class FixedPoint:
                                       f"the tolerance {self.tolerance:.1e}) after a stall: {message}")
 
         previous = None
+        last_change, rate = None, FIRST_RATE
         for it in range(1, self.max_iterations + 1):
             pi, dpi = e.disjoining_pressure(h)
             p = q - pi
@@ -442,19 +455,24 @@ class FixedPoint:
             stats["gmres"] += self.linear_iterations - gmres_before
             rel_change = dh / h
             change, largest_change = _rms(rel_change), float(np.max(np.abs(rel_change)))
+            if last_change is not None and last_change > 0:
+                rate = min(change / last_change, RATE_MAX)
+            last_change = change
+            # the error of this iterate, estimated from its change (RATE_MAX)
+            error = change / (1.0 - rate)
             stats["trace"].append((residual, guard, largest, change, largest_change))
             history.append(max(guard / self.residual_factor, change))
             if not np.isfinite(history[-1]):
                 return failed(f"non-finite residual at iteration {it}", it, np.inf)
             tol_r = self.residual_factor * self.tolerance
-            if (change < self.tolerance and largest_change < self.max_norm_factor * self.tolerance
+            if (error < self.tolerance and largest_change < self.max_norm_factor * self.tolerance
                     and guard < tol_r and largest < self.max_norm_factor * tol_r):
                 new = e.state(t_step, h, q, w, apex)
                 outflow = -dt * e.grid.integral(net_div)
                 stats["largest"] = largest
                 return StepResult(new, dt, True, it, residual, outflow=outflow, history=history)
             loose, tol_l = self.stall_accept * self.tolerance, self.stall_accept * tol_r
-            if (self.stall_accept > 1 and change < loose and largest_change < self.max_norm_factor * loose
+            if (self.stall_accept > 1 and error < loose and largest_change < self.max_norm_factor * loose
                     and guard < tol_l and largest < self.max_norm_factor * tol_l
                     and (near is None or history[-1] < near[0])):
                 near = (history[-1], h, q, w, apex, net_div, residual, largest, it)

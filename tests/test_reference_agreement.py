@@ -6,9 +6,10 @@ iterates on the traction form's (q, D), so no traction solve of the state enters
 import numpy as np
 import pytest
 
-from filmflow.compare import compare
+from filmflow.compare import compare, pillar_dewetting
 from filmflow.config import Config
 from filmflow.coupling import CoupledFilm
+from filmflow.fixedpoint import STALL_ACCEPT
 from filmflow.monolithic import MonolithicFilm
 
 
@@ -38,6 +39,11 @@ def test_reference_completes_every_step_and_agrees_in_proportion_to_the_toleranc
         # RMS(dh/h) after step n within n x (tol + reference tol), at every step
         assert s["rms_over_bound_h"] < 1, (tol, s["rms_rel_diff_h_per_step"])
     assert report["rms_over_bound_h"] < 1
+    # each step from the fixed point's own state: Newton agrees with it within the two
+    # tolerances, up to the STALL_ACCEPT x the tolerance a stalled iteration may return
+    local = report["local"]
+    assert local["status"] == "completed" and local["steps"] == report["steps"]
+    assert local["max_over_tolerance"] < STALL_ACCEPT, local["rms_rel_diff_h_per_step"]
     # in proportion: a 1000-fold tighter fixed point is at least 100 times closer
     assert sweep[1e-7]["max_rms_rel_diff_h"] < sweep[1e-4]["max_rms_rel_diff_h"] / 100, sweep
     # the max norm over cells and steps is the one the claim is not about: single cells may sit
@@ -77,3 +83,15 @@ def test_newton_residual_has_no_traction_solve_floor(wide_squeeze):
     # the traction form's residual at the accepted (q, D) is the converged one, to round-off
     c = mono._evaluate_traction(result.state.q, result.state.apex, ctx)
     assert c["residual"] < 1e-12 and abs(c["load"]) < 1e-12
+
+
+@pytest.mark.slow
+def test_reference_agrees_on_dewetting_within_steps_times_tolerance():
+    # with the plain change test (error read as the change, not change / (1 - rho)) the first
+    # step alone differed by 1.59 x the bound, the later steps' local errors at 1.0 x (median)
+    report = compare(pillar_dewetting(), local=False)
+    assert report["monolithic_status"] == "completed", report["monolithic_status"]
+    assert report["steps"] == report["steps_sequential"] >= 50
+    # past nucleation: the claim covers the dewetting, not only the squeeze before it
+    assert report["t_nuc_sequential"] is not None and report["t_nuc_sequential"] < 0.45
+    assert report["rms_over_bound_h"] < 1, [s["rms_rel_diff_h"] / s["rms_bound_h"] for s in report["per_step"]]
