@@ -145,8 +145,9 @@ PENALTY = 1e6
 # The change (the increment not yet taken) under-reads the error of the iterate it is
 # computed at by the increments still to come, a geometric series at the contraction rate
 # rho: error ~ change / (1 - rho) (the stopping test of Hairer and Wanner's simplified Newton
-# iteration). Measured against Newton from the same states, the plain change test left each
-# step's error at 1.0x (median) to 2.2x its tolerance on pillar dewetting. rho is the ratio of
+# iteration). Measured against Newton from the same states (filmflow.compare, local), the plain
+# change test left each step's difference at 1.04x (median) to 2.2x the two solvers' summed
+# tolerances (both 1e-4) on pillar dewetting, 0.52x (median) with this test. rho is the ratio of
 # the last two changes (FIRST_RATE at a step's first iteration: a step carries no state to the
 # next, so a resumed run repeats an uninterrupted one), capped at RATE_MAX, beyond which the
 # estimate means nothing.
