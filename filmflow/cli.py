@@ -184,7 +184,7 @@ def _compare(args):
               f"fixed-point / {report['iterations_monolithic']} Newton; wall {report['wall_sequential']:.1f} s / "
               f"{report['wall_monolithic']:.1f} s; output in {args.out}")
         local = report["local"]
-        if local["steps"]:
+        if local and local["steps"]:
             print(f"each step from the fixed point's own state: RMS dh/h up to {local['max_over_tolerance']:.2f} x "
                   f"(median {local['median_over_tolerance']:.2f} x) the two tolerances; {local['status']}")
     failed = report["monolithic_status"] != "completed" or report["sequential_status"] != "completed"

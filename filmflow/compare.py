@@ -27,8 +27,9 @@ trajectories are compared step by step at equal times. ``DIR/compare.json`` hold
   step control: it stops at its first failed step, named in ``failure``, and the entry's
   ``iterations_monolithic``/``wall_monolithic`` cover the same steps);
 - ``local``: each accepted step solved by Newton from the fixed point's own state and history
-  (independent steps): per step the RMS of (h_seq - h_mono) / h_seq, which the two
-  tolerances bound (``max_over_tolerance`` <= 1: each step solved to its tolerance), and
+  (independent steps): per step the RMS of (h_seq - h_mono) / h_seq over the two tolerances
+  (``max_over_tolerance``, ``median_over_tolerance``: 1 means each step solved to its
+  tolerance; a step the fixed point accepted after a stall may sit at 3), and
   ``growth_over_local_sum``, the trajectories' final difference over the sum of those local
   differences (> 1: the earlier steps' errors grew along the trajectory, as a perturbation
   of an unstable film does).
@@ -78,7 +79,9 @@ def pillar_dewetting(cells=64):
     """The comparison's dewetting case: a dry spot past nucleation on a pillar array at the
     paper's contact pressure (a = 50 um, R = 0.4 mm, d_p = 25 um, r_p = 3.5 um, h_p = 1 um,
     theta = 30 deg, h* = 50 nm, a 5 um defect of 60 deg), to t = 0.5 s, on ``cells`` full cells
-    over +-80 um with the pillar edge widened to 4 cells (resolved)."""
+    over +-80 um with the pillar edge widened to 4 cells. A check of the solvers: below 208
+    cells the contact-line zone spans fewer than 2 cells (a ResolutionWarning), so it is not a
+    physics claim."""
     from elastic import constants
     from elastic.reference import contact_modulus, hertz_force
 

@@ -11,8 +11,8 @@ dx = 0.625 um; the contact-line zone E* h*^2 / W = 1.54 um over 2.5 cells), quar
 - ``small``: a contact radius a = 40 um (R = 0.32 mm), 100^2 to 160^2 cells on the quarter:
   minutes per case.
 - ``medium``: a = 80 um (R = 0.64 mm), 205^2 cells on the quarter: 10-20 minutes per case.
-- ``full``: the paper's a = 250 um (R = 2 mm, F = 18.9 mN): 410k cells on the quarter, about
-  an hour and a half to nucleation per case on one core. Its array ends inside the contact
+- ``full``: the paper's a = 250 um (R = 2 mm, F = 18.9 mN): 410k cells on the quarter, 30-80
+  minutes to nucleation per case on one core, hours to the edge. Its array ends inside the contact
   spot, at :data:`ARRAY_EXTENT` a, as the paper's does; the smaller settings' arrays cover the
   domain.
 
