@@ -61,7 +61,9 @@ def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoi
     ``resume``: continue the killed run in ``out`` from its checkpoint (which must match
     ``config`` and this version of filmflow); ``checkpoint_every``: accepted steps between
     checkpoints (default ``output.every``). A run that fails raises
-    :class:`filmflow.driver.RunError` (its ``summary`` says what was done; files are kept).
+    :class:`filmflow.driver.RunError` (its ``summary`` says what was done; files are kept). In
+    the main thread SIGTERM ends the run as Ctrl-C does (:class:`filmflow.io.Terminated`, a
+    KeyboardInterrupt), after the last state, checkpoint and summary.json are written.
     Resolution warnings (:class:`filmflow.coupling.ResolutionWarning`) are shown, not hidden.
     """
     config = _as_config(config)
@@ -83,13 +85,14 @@ def run(config, out=None, progress=True, overwrite=False, resume=False, checkpoi
     if not resume:
         check_output_dir(out, overwrite)
     from .driver import run as drive
-    from .io import RunWriter
+    from .io import RunWriter, sigterm_as_interrupt
 
     model = model_for(config)
     continued = {} if checkpoint is None else {"resume_steps": checkpoint["steps"],
                                                "resume_snapshots": checkpoint["snapshots"]}
     extra = {k: v for k, v in (("checkpoint", checkpoint), ("checkpoint_every", checkpoint_every)) if v is not None}
-    with RunWriter(out, config, overwrite=overwrite, **continued) as writer:
+    # a batch system's kill ends the run as Ctrl-C does: last state, checkpoint and summary kept
+    with sigterm_as_interrupt(), RunWriter(out, config, overwrite=overwrite, **continued) as writer:
         summary = drive(model, writer, progress=progress, **extra)
     on_disk = json.loads((out / "summary.json").read_text())
     return RunResult(open_run(out), on_disk, summary.final_state, out)

@@ -15,10 +15,10 @@ any work starts; a run that fails part-way exits with 1, keeps its files and say
 
 import argparse
 import pathlib
-import signal
 import sys
 
 from .config import Config, load_config
+from .io import Terminated, sigterm_as_interrupt
 
 
 def _check_out(path):
@@ -305,30 +305,19 @@ def _parser():
     return parser
 
 
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM (a batch system's time limit, ``kill``), raised like Ctrl-C so that the driver
-    writes the last good state and summary.json before the process ends."""
-
-
-def _on_sigterm(signum, frame):
-    raise _Terminated()
-
-
 def main(argv=None):
     parser = _parser()
     args = parser.parse_args(argv)
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        return args.func(args)
+        with sigterm_as_interrupt():
+            return args.func(args)
     except ValueError as err:
         print(f"filmflow {args.command}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as err:
-        print(f"filmflow {args.command}: {'terminated' if isinstance(err, _Terminated) else 'interrupted'}; "
+        print(f"filmflow {args.command}: {'terminated' if isinstance(err, Terminated) else 'interrupted'}; "
               f"files kept", file=sys.stderr)
-        return 143 if isinstance(err, _Terminated) else 130
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+        return 143 if isinstance(err, Terminated) else 130
 
 
 if __name__ == "__main__":

@@ -62,6 +62,30 @@ def check_output_dir(out_dir, overwrite=False):
     return out_dir
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (a batch system's time limit, ``kill``) raised like Ctrl-C, so that the driver
+    writes the last good state and summary.json before the process ends."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt():
+    """While the block runs, SIGTERM raises :class:`Terminated` in the main thread. Left alone:
+    a SIGTERM handler the caller installed (or SIG_IGN), and any thread but the main one."""
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL):
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 @contextlib.contextmanager
 def deferred_signals():
     """Hold SIGINT and SIGTERM back while the block runs and deliver them after: a Ctrl-C or a

@@ -1,6 +1,7 @@
 """The Python entry point (filmflow.run, open_run, Config.default, the demos), a run killed with
 SIGKILL that still opens, the figures and the movie of a run, and the version in every output."""
 
+import json
 import pathlib
 import re
 import signal
@@ -13,6 +14,7 @@ import numpy as np
 import pytest
 
 import filmflow
+from filmflow import checkpoint
 from filmflow.cli import main
 from filmflow.config import CELLS_PER_EDGE, CELLS_PER_PROCESS_ZONE
 
@@ -114,6 +116,29 @@ def test_sigkill_leaves_a_run_that_opens_with_every_snapshot_written(tmp_path):
     written = filmflow.snapshots(ds)
     assert written.sizes["time"] >= 4 and np.isfinite(written["h"].values).all()
     assert (np.diff(ds["time"].values) > 0).all() and ds["load"].values == pytest.approx(3.7e-4, rel=1e-6)
+
+
+def test_sigterm_ends_a_python_api_run_with_its_summary_and_checkpoint(tmp_path):
+    # filmflow.run in a script, as a batch system runs it: SIGTERM must leave what Ctrl-C leaves
+    cfg = tmp_path / "c.toml"
+    cfg.write_text(TINY.updated({"time": {"end": 10.0}, "output": {"every": 1}}).to_toml())
+    out = tmp_path / "run"
+    script = f"import filmflow; filmflow.run({str(cfg)!r}, out={str(out)!r}, progress=False)"
+    proc = subprocess.Popen([sys.executable, "-c", script], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline:
+            if (out / "run.nc").exists() and filmflow.open_run(out)["snapshot"].values.sum() >= 3:
+                break
+            time.sleep(0.1)
+        proc.terminate()
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode != 0 and "Terminated" in err, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["steps"] >= 2
+    assert checkpoint.load(out / "checkpoint.npz")["steps"] == summary["steps"]
 
 
 def test_figures_and_movie_of_a_run_without_switching_the_backend(tiny_run, tmp_path):
