@@ -231,7 +231,11 @@ def movie(run_dir, out=None, fps=8):
 # ---------------------------------------------------------------------- the paper's figures
 
 def _label(name):
-    return "flat" if name == "flat" else f"$d_p$ = {int(name[2:])} µm"
+    """A record's name as a legend label: ``dpNNN`` -> d_p = NNN um; ``flat_rings`` (the flat
+    substrate by the axisymmetric solver) -> flat (rings)."""
+    if name.startswith("flat"):
+        return "flat" + (f" ({name[5:]})" if name[5:] else "")
+    return f"$d_p$ = {int(name[2:])} µm"
 
 
 def _snapshot_at_radius(run_dir, radius):
@@ -296,7 +300,7 @@ def figure7(out_dir, names):
         ds = open_run(out_dir / name)
         t = ds["time"].values - summary["t_nuc"]
         keep = t >= 0
-        colour = "k" if name == "flat" else f"C{i}"
+        colour = "k" if name.startswith("flat") else f"C{i}"
         ax_a.plot(t[keep], ds["r_cl_axis"].values[keep] * UM, "-", color=colour, label=_label(name))
         ax_a.plot(t[keep], ds["r_cl_diagonal"].values[keep] * UM, "--", color=colour)
         ax_b.plot(t[keep], np.sqrt(ds["A_spot"].values[keep]) * UM, "-", color=colour, label=_label(name))
