@@ -231,11 +231,12 @@ def movie(run_dir, out=None, fps=8):
 # ---------------------------------------------------------------------- the paper's figures
 
 def _label(name):
-    """A record's name as a legend label: ``dpNNN`` -> d_p = NNN um; ``flat_rings`` (the flat
-    substrate by the axisymmetric solver) -> flat (rings)."""
-    if name.startswith("flat"):
-        return "flat" + (f" ({name[5:]})" if name[5:] else "")
-    return f"$d_p$ = {int(name[2:])} µm"
+    """A record's name as a legend label: ``dpNNN`` -> d_p = NNN um, ``flat`` -> flat; what
+    follows an underscore is the variant, in brackets (``flat_rings`` -> flat (rings),
+    ``dp025_defect8`` -> d_p = 25 um (defect8))."""
+    base, _, variant = name.partition("_")
+    label = "flat" if base == "flat" else f"$d_p$ = {int(base[2:])} µm"
+    return f"{label} ({variant.replace('_', ' ')})" if variant else label
 
 
 def _snapshot_at_radius(run_dir, radius):
