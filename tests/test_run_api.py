@@ -1,5 +1,6 @@
 """The Python entry point (filmflow.run, open_run, Config.default, the demos), a run killed with
-SIGKILL that still opens, the figures and the movie of a run, and the version in every output."""
+SIGKILL that still opens, one killed with SIGTERM that keeps its summary, the figures and the
+movie of a run, and the version in every output."""
 
 import json
 import pathlib
