@@ -258,7 +258,7 @@ def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS):
     # dry (~h*) to wet (a few 100 nm): the contrast that shows the spot
     norm = LogNorm(vmin=3e-8, vmax=5e-7)
     mesh = None
-    for row, name in zip(axes, names):
+    for i, (row, name) in enumerate(zip(axes, names)):
         # zoom onto the contact spot (1.2 Hertz radii), where the dry spot grows
         config = Config.from_toml(out_dir / name / "config.toml")
         view = 1.2 * UM * config.hertz_contact_radius
@@ -280,8 +280,8 @@ def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS):
                 ax.set_ylim(-view, view)
                 ax.set_aspect("equal")
             if ax is row[0]:
-                ax.set_ylabel(_label(name))
-            if row is axes[0]:
+                ax.set_ylabel(_label(name), fontsize=8)
+            if i == 0:
                 ax.set_title(f"$r_{{cl}}/h_p$ = {level}")
     if mesh is not None:
         fig.colorbar(mesh, ax=axes, label="h (m)", shrink=0.8)
