@@ -6,10 +6,11 @@ import math
 import pathlib
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
+
+from test_run_api import run_until_signalled
 
 from filmflow.cli import main
 from filmflow.config import Config, demo_config, load_config
@@ -127,19 +128,9 @@ def test_sigterm_keeps_the_last_state_and_a_summary(tmp_path):
     cfg = tmp_path / "c.toml"
     cfg.write_text(TINY.replace("end = 3e-4", "end = 10.0"))
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "filmflow.cli", "run", str(cfg), "--out", str(out), "--quiet"],
-                            cwd=ROOT, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            if (out / "run.nc").exists() and open_run(out).sizes["time"] >= 3:
-                break
-            time.sleep(0.1)
-        proc.terminate()
-        _, err = proc.communicate(timeout=60)
-    finally:
-        proc.kill()
-    assert proc.returncode == 143 and "terminated" in err, err
+    code, err = run_until_signalled([sys.executable, "-m", "filmflow.cli", "run", str(cfg), "--out", str(out),
+                                     "--quiet"], out, lambda ds: ds.sizes["time"] >= 3)
+    assert code == 143 and "terminated" in err, err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] >= 1
     assert np.flatnonzero(open_run(out)["snapshot"].values)[-1] == summary["steps"]

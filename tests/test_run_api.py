@@ -96,23 +96,34 @@ def test_resolution_warning_is_shown_not_hidden(tmp_path):
         filmflow.run(cfg, out=tmp_path / "w", progress=False)
 
 
+def run_until_signalled(argv, out, ready, sig=signal.SIGTERM):
+    """Run ``argv`` in a subprocess from the repository and send it ``sig`` once
+    ``ready(open_run(out))`` holds (or after 90 s); returns (exit code, stderr)."""
+    proc = subprocess.Popen(argv, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline:
+            if (out / "run.nc").exists() and ready(filmflow.open_run(out)):
+                break
+            time.sleep(0.1)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    return proc.returncode, err
+
+
+def snapshots_written(count):
+    return lambda ds: ds["snapshot"].values.sum() >= count
+
+
 def test_sigkill_leaves_a_run_that_opens_with_every_snapshot_written(tmp_path):
     cfg = tmp_path / "c.toml"
     cfg.write_text(TINY.updated({"time": {"end": 10.0}, "output": {"every": 1}}).to_toml())
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "filmflow.cli", "run", str(cfg), "--out", str(out), "--quiet"],
-                            cwd=ROOT)
-    try:
-        deadline = time.monotonic() + 90
-        while time.monotonic() < deadline:
-            if (out / "run.nc").exists() and filmflow.open_run(out)["snapshot"].values.sum() >= 4:
-                break
-            time.sleep(0.1)
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        proc.kill()
-    assert proc.returncode == -signal.SIGKILL and not (out / "summary.json").exists()
+    code, _ = run_until_signalled([sys.executable, "-m", "filmflow.cli", "run", str(cfg), "--out", str(out),
+                                   "--quiet"], out, snapshots_written(4), signal.SIGKILL)
+    assert code == -signal.SIGKILL and not (out / "summary.json").exists()
     ds = filmflow.open_run(out)
     written = filmflow.snapshots(ds)
     assert written.sizes["time"] >= 4 and np.isfinite(written["h"].values).all()
@@ -125,18 +136,8 @@ def test_sigterm_ends_a_python_api_run_with_its_summary_and_checkpoint(tmp_path)
     cfg.write_text(TINY.updated({"time": {"end": 10.0}, "output": {"every": 1}}).to_toml())
     out = tmp_path / "run"
     script = f"import filmflow; filmflow.run({str(cfg)!r}, out={str(out)!r}, progress=False)"
-    proc = subprocess.Popen([sys.executable, "-c", script], cwd=ROOT, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 90
-        while time.monotonic() < deadline:
-            if (out / "run.nc").exists() and filmflow.open_run(out)["snapshot"].values.sum() >= 3:
-                break
-            time.sleep(0.1)
-        proc.terminate()
-        _, err = proc.communicate(timeout=60)
-    finally:
-        proc.kill()
-    assert proc.returncode != 0 and "Terminated" in err, err
+    code, err = run_until_signalled([sys.executable, "-c", script], out, snapshots_written(3))
+    assert code != 0 and "Terminated" in err, err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] >= 2
     assert checkpoint.load(out / "checkpoint.npz")["steps"] == summary["steps"]
