@@ -267,6 +267,9 @@ class TimeConfig(_Section):
                               "error", low=1, low_open=False)
     stop_at_edge: bool = _param(False, "", "end the run when the dry spot reaches the contact-spot edge "
                                 "(wetting enabled)")
+    spinodal_limit: float = _param(0.5, "", "largest product of the step (its backward-Euler length dt_eff) "
+                                   "and the growth rate of the film's fastest spinodal mode (a dry spot "
+                                   "nucleating); 0 = no limit", low=0, low_open=False)
 
     def _check(self):
         if not self.dt_min <= self.dt_initial <= self.dt_max:

@@ -25,10 +25,10 @@ from elastic import reference as ref
 from elastic import topography as topo
 
 from .config import ResolutionWarning  # re-exported: tests and users import it from here
-from .equations import FilmEquations
+from .equations import FilmEquations, mobility
 from .fixedpoint import FixedPoint, RigidSecant
 from .grid import FilmGrid
-from .wetting import DisjoiningPressure, adhesion_from_config
+from .wetting import DisjoiningPressure, adhesion_from_config, fastest_growth_rate
 
 
 class CoupledFilm:
@@ -175,6 +175,18 @@ class CoupledFilm:
         (:meth:`undeformed_state`), of ``initial_gap``."""
         start, gap = self._start
         return self.hertz_state(gap) if start == "hertz" else self.undeformed_state(gap)
+
+    def fastest_growth(self, state):
+        """The growth rate (1/s) of the film's fastest spinodal mode in ``state``: the largest
+        over the cells of :func:`filmflow.wetting.fastest_growth_rate` (each cell a flat film
+        of its own thickness, its own adhesion energy; modes up to the grid's pi/dx); 0 without
+        wetting. The driver keeps ``sigma dt_eff <= time.spinodal_limit`` with it."""
+        e = self.equations
+        if e.disjoining is None or e.rigid:
+            return 0.0
+        _, dpi = e.disjoining_pressure(state.h)
+        rates = fastest_growth_rate(dpi, mobility(state.h, e.viscosity), e.contact_modulus, np.pi / e.grid.dx)
+        return float(np.max(rates))
 
     # ---------------------------------------------------------------- the step
     def step(self, state, dt, guess=None):

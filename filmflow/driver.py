@@ -141,6 +141,31 @@ def _held_down(model, where, dt, chosen, floor, reason):
             f"or raise time.max_retries to let the step fall further")
 
 
+def spinodal_step(control, state, dt, growth, limit):
+    """The step ``dt`` (s) from ``state`` shortened until ``sigma dt_eff <= limit``, with
+    ``sigma`` the larger growth rate (1/s) of the film's fastest spinodal mode
+    (``growth(state)``, CoupledFilm.fastest_growth) at the step's start and at its predictor,
+    and dt_eff the step's backward-Euler length (control.problem).
+
+    Where a film passes its spinodal (a dry spot nucleating), a mode growing as exp(sigma t)
+    enters the step problem ``(h - h_base)/dt_eff = f(h)`` as ``(1 - sigma dt_eff) dh``: the
+    fixed point, whose increment keeps the local stiffness positive (increments.C_FLOOR),
+    contracts on it by about ``sigma dt_eff`` per iteration and stalls from ``sigma dt_eff ~ 1``
+    (at ``sigma dt_eff = 1`` the backward-Euler problem is singular). A collapsing film grows
+    more unstable within the step, which the predictor (its extrapolation) sees and the start
+    does not. The step is shortened before it is tried, not after it has stalled."""
+    sigma = growth(state)
+    for _ in range(8):
+        if sigma * control.problem(state, dt)[1] > limit:
+            dt = control.step_for(state, limit / sigma)
+        guess = control.predict(state, dt)
+        at_guess = growth(guess) if guess is not None else 0.0
+        if at_guess * control.problem(state, dt)[1] <= limit * (1 + 1e-9):
+            return dt
+        sigma = max(sigma, at_guess)
+    return dt
+
+
 def controller_for(config):
     """The StepController of a configuration's ``[time]`` section."""
     return StepController(tolerance=config.time.tolerance, dt_max=config.time.dt_max, order=config.time.order)
@@ -245,6 +270,8 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                                    "reason": reason})
         bar.note(f"step {summary.steps + 1} rejected {at} (dt = {dt_try:.3g} s, {iterations} iterations): {reason}")
 
+    # the step a nucleating dry spot allows (spinodal_step)
+    growth = getattr(model, "fastest_growth", None) if T.spinodal_limit > 0 else None
     with kept_interrupts() as interrupts:
         try:
             while T.end - state.time > 1e-12 * T.end:
@@ -253,10 +280,13 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                 # step onto the end time rather than leave a sliver of a step after it
                 if remaining <= dt_try * 1.001 and remaining <= T.dt_max:
                     dt_try = remaining
+                base, dt_solve = control.problem(state, dt_try)
+                if growth is not None:
+                    dt_try = spinodal_step(control, state, dt_try, growth, T.spinodal_limit)
+                    base, dt_solve = control.problem(state, dt_try)
                 at = f"at t = {state.time:.6g} s"
                 where = f"{at} (step {summary.steps + 1}, dt = {dt_try:.3g} s)"
                 guess = control.predict(state, dt_try)
-                base, dt_solve = control.problem(state, dt_try)
                 try:
                     result = model.step(base, dt_solve, guess)
                     if guess is not None and retries == 0 and not result.converged and result.stalled:

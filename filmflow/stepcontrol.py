@@ -128,6 +128,16 @@ class StepController:
         a, b = (1 + w) ** 2 / (1 + 2 * w), w**2 / (1 + 2 * w)
         return _combine(state.time + dt - dt_eff, (a, -b), (state, self.history[-1])), dt_eff
 
+    def step_for(self, state, dt_eff):
+        """The step dt whose backward-Euler length (:meth:`problem`) is ``dt_eff``: dt_eff for
+        backward Euler; for BDF2, with tau = t_n - t_{n-1}, the root of
+        ``dt (tau + dt) / (tau + 2 dt) = dt_eff``."""
+        if self.step_order() < 2:
+            return dt_eff
+        tau = state.time - self.history[-1].time
+        b = tau - 2 * dt_eff
+        return (-b + math.sqrt(b * b + 4 * dt_eff * tau)) / 2
+
     def predict(self, state, dt):
         """The extrapolation of ``state`` to ``state.time + dt`` through the last
         ``step_order() + 1`` states (a FilmState), lowered in degree until the film stays

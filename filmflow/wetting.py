@@ -89,6 +89,20 @@ class DisjoiningPressure:
         return -mobility * k**2 * (contact_modulus * k / 2 - self.derivative(thickness))
 
 
+def fastest_growth_rate(dpi, mobility, contact_modulus, k_max):
+    """The growth rate (1/s) of the fastest spinodal mode of each cell, read as a flat film of
+    its own thickness under the elastic half-space (:meth:`DisjoiningPressure.growth_rate`):
+
+        sigma(k) = M k^2 (Pi' - E* k / 2),   max at k* = 4 Pi' / (3 E*):   sigma* = 16 M Pi'^3 / (27 E*^2)
+
+    with k* held at most ``k_max`` (rad/m, the grid's pi/dx); 0 where ``Pi' <= 0`` (stable).
+    ``dpi`` Pi'(h) (Pa/m), ``mobility`` M(h) (m^3/(Pa s)), ``contact_modulus`` E* (Pa); arrays
+    or numbers, elementwise."""
+    dpi = np.maximum(np.asarray(dpi, dtype=float), 0.0)
+    k = np.minimum(4.0 * dpi / (3.0 * contact_modulus), k_max)
+    return mobility * k**2 * np.maximum(dpi - contact_modulus * k / 2.0, 0.0)
+
+
 def defect_field(X, Y, background, defect_energy, radius, edge_width, centre=(0.0, 0.0)):
     """Spreading energy W(x, y) (J/m^2) with a chemical defect: a disc of ``radius`` (m) about
     ``centre`` where W is ``defect_energy``, joined to ``background`` (number or field) by the

@@ -63,6 +63,7 @@ def test_partial_file_takes_defaults_and_int_for_float(tmp_path):
     ({"liquid": {"viscosity": math.nan}}, ["liquid.viscosity", "nan"]),
     ({"time": {"end": math.inf}}, ["time.end", "inf"]),
     ({"time": {"dt_initial": 10.0}}, ["dt_initial", "dt_max"]),
+    ({"time": {"spinodal_limit": -0.5}}, ["time.spinodal_limit", "-0.5", "[0, inf)"]),
     ({"wetting": {"exponents": [2, 3]}}, ["wetting.exponents", "n > m > 1"]),
     ({"wetting": {"exponents": [3]}}, ["wetting.exponents", "pair"]),
     ({"solver": {"tolerance": -1e-6}}, ["solver.tolerance", "-1e-06", "[0, 1)"]),

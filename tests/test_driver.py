@@ -1,6 +1,7 @@
 """The driver against a test double with an analytic answer: adaptive steps, rejections,
 failures that keep the files, snapshots and the progress bar."""
 
+import dataclasses
 import io
 import json
 import math
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 
 from filmflow.config import Config
-from filmflow.driver import Progress, RunError, run
+from filmflow.driver import Progress, RunError, run, spinodal_step
 from filmflow.io import RunWriter, open_run, read_diagnostics, snapshots
 from filmflow.state import FilmState, StepResult
 from filmflow.stepcontrol import StepController
@@ -388,6 +389,58 @@ def test_the_predictive_step_factor_avoids_the_rejections_of_a_growing_error():
     assert rejected0 >= 10 and rejected1 <= rejected0 // 5
     assert steps1 <= 1.1 * steps0 and err1 <= 1.1 * err0
     assert StepController().predictive
+
+
+class SpinodalDouble(CollapseDouble):
+    """Test double: the collapsing film of CollapseDouble with a spinodal mode whose growth
+    rate ``sigma = s0 / h^2`` rises as the film thins (10/s at the start, 1000/s at t = 0.99 s).
+    Like the fixed point (filmflow.driver.spinodal_step), a step converges only while
+    ``sigma dt_eff`` at its end stays below 0.9."""
+
+    s0 = 1e-11
+
+    def fastest_growth(self, state):
+        return self.s0 / float(np.mean(state.h)) ** 2
+
+    def step(self, state, dt, guess=None):
+        result = super().step(state, dt, guess)
+        if result.converged and self.fastest_growth(result.state) * dt > 0.9:
+            result = dataclasses.replace(result, converged=False, stalled=True, message="stalls")
+        return result
+
+
+def test_steps_are_shortened_to_the_spinodal_limit_before_they_stall():
+    limit = 0.5
+    runs = {}
+    for spinodal_limit in (0.0, limit):
+        model = SpinodalDouble(config(end=0.99, dt_max=0.1, spinodal_limit=spinodal_limit))
+        s = run(model)
+        runs[spinodal_limit] = s
+        assert s.status == "completed"
+    free, held = runs[0.0], runs[limit]
+    # measured: without the limit 54 of 116 attempts stall (580 iterations), with it none
+    # (76 steps, 380 iterations)
+    assert free.rejected >= 10 and held.rejected == 0
+    assert held.steps <= free.steps + free.rejected and held.iterations < free.iterations
+
+
+def test_the_spinodal_step_meets_the_limit_at_the_start_or_at_the_predictor():
+    control = StepController(tolerance=1e-3)
+    states = [FilmState(t, np.full((2, 2), h), *(np.zeros((2, 2)),) * 3, apex=0.0)
+              for t, h in ((0.0, 1e-6), (0.01, 0.9e-6), (0.02, 0.8e-6))]
+    for previous, state in zip(states[:-1], states[1:]):
+        control.accept(previous)
+    # a constant rate: the step's dt_eff (BDF2) comes out at the limit, not below it
+    dt = spinodal_step(control, states[-1], 0.1, lambda st: 100.0, 0.5)
+    assert 100.0 * control.problem(states[-1], dt)[1] == pytest.approx(0.5, rel=1e-6)
+    # a rate that rises as the film thins: the predictor's film, thinner than the start's, sets it
+    growth = lambda st: 1e-10 / float(np.mean(st.h)) ** 2
+    dt = spinodal_step(control, states[-1], 0.1, growth, 0.5)
+    guess = control.predict(states[-1], dt)
+    assert growth(guess) > growth(states[-1])
+    assert growth(guess) * control.problem(states[-1], dt)[1] <= 0.5 * (1 + 1e-6)
+    # short enough already: unchanged
+    assert spinodal_step(control, states[-1], 1e-4, growth, 0.5) == 1e-4
 
 
 # the smallest real model of the suite (tests/test_monolithic.py's TINY): 16^2 cells, 3 to 8 steps

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from filmflow.wetting import DisjoiningPressure, contact_angle_field, spreading_energy
+from filmflow.wetting import DisjoiningPressure, contact_angle_field, fastest_growth_rate, spreading_energy
 
 
 @pytest.mark.parametrize("n, m", [(3, 2), (9, 3), (4.5, 1.5)])
@@ -47,6 +47,27 @@ def test_linear_stability_cutoff():
     assert sigma[0] > 0 and sigma[1] == pytest.approx(0.0, abs=1e-12 * abs(sigma[0])) and sigma[2] < 0
     # below the spinodal thickness every mode decays
     assert (pi.growth_rate(np.logspace(3, 7, 9), 0.9 * pi.spinodal_thickness, eta, es) < 0).all()
+
+
+def test_fastest_growth_rate_is_the_maximum_of_the_dispersion_relation():
+    # the closed form 16 M Pi'^3 / (27 E*^2) at k* = 4 Pi' / (3 E*) against the linear growth
+    # rate maximised over a fine grid of wavenumbers, below and at the grid's cut-off
+    pi = DisjoiningPressure(22e-3, 50e-9, 4, 3)
+    eta, es = 0.2646, 1.82e6
+    h = np.array([60e-9, 80e-9, 140e-9, 300e-9])
+    assert h[0] < pi.spinodal_thickness < h[1]
+    mobility = h**3 / (12 * eta)
+    k = np.linspace(0.0, 2e7, 400001)  # holds the cut-off 2e6 itself
+    for k_max in (np.inf, 2e6):
+        got = fastest_growth_rate(pi.derivative(h), mobility, es, k_max)
+        kk = k[k <= k_max]
+        best = np.array([pi.growth_rate(kk, hi, eta, es).max() for hi in h])
+        assert got[0] == 0.0 and best[0] <= 0  # below the spinodal no mode grows
+        np.testing.assert_allclose(got[1:], best[1:], rtol=1e-6)
+    # the cut-off binds on the 80 nm film (k* = 4 Pi'/(3 E*) = 2.6e6 > 2e6) and lowers its rate
+    assert 4 * pi.derivative(80e-9) / (3 * es) > 2e6
+    assert fastest_growth_rate(pi.derivative(80e-9), mobility[1], es, 2e6) < fastest_growth_rate(
+        pi.derivative(80e-9), mobility[1], es, np.inf)
 
 
 @pytest.mark.parametrize("kwargs, match", [
