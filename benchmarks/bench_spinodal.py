@@ -1,0 +1,75 @@
+"""The spinodal limit (``time.spinodal_limit``) on a dry spot's nucleation: steps, rejections,
+fixed-point iterations (and those in rejected attempts), wall time, t_nuc and t_edge.
+
+    python benchmarks/bench_spinodal.py prepare DIR            # run to t = 0.25 s, keep the checkpoint
+    python benchmarks/bench_spinodal.py window DIR --limit 0   # from it over nucleation, to t = 0.34 s
+    python benchmarks/bench_spinodal.py edge --limit 0.5       # the whole case, to the contact edge
+
+The case: ``filmflow.paper.case_config(25e-6, "medium")`` with 4 pillar rows (an 80 um contact,
+240^2 solved cells of 0.625 um on the quarter; nucleation at t ~ 0.30 s, the edge at ~2.3 s).
+``window`` runs start from the same checkpoint, so that ``farm-bench --vs`` can time two limits
+side by side. Prints one JSON line.
+"""
+
+import argparse
+import json
+import pathlib
+import time
+
+from filmflow import api, checkpoint
+from filmflow.io import CHECKPOINT
+from filmflow.driver import RunError, run
+from filmflow.paper import case_config
+
+WINDOW = (0.25, 0.34)  # s: from before the nucleation (t ~ 0.30 s) to after it
+
+
+def config(end=None, limit=None):
+    cfg = case_config(25e-6, "medium").updated({"substrate": {"rows": 4}})
+    if end is not None:
+        cfg = cfg.updated({"time": {"end": end}})
+    if limit is not None:
+        cfg = cfg.updated({"time": {"spinodal_limit": limit}})
+    return cfg
+
+
+def report(summary, start, wall):
+    """One JSON line: this leg's counts (after ``start``: steps, rejected, iterations before it)."""
+    steps0, rejected0, iterations0 = start
+    rejected = summary.rejections[rejected0:]
+    d = summary.dewetting or {}
+    return {"status": summary.status, "t": summary.final_state.time, "steps": summary.steps - steps0,
+            "rejected": len(rejected), "iterations": summary.iterations - iterations0,
+            "in_rejected": sum(r["iterations"] for r in rejected), "wall_s": round(wall, 1),
+            "t_nuc": d.get("t_nuc"), "t_edge": d.get("t_edge")}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("what", choices=("prepare", "window", "edge"))
+    parser.add_argument("dir", nargs="?", help="the directory of the prepared checkpoint (prepare, window)")
+    parser.add_argument("--limit", type=float, default=None, help="time.spinodal_limit (default: the config's)")
+    args = parser.parse_args(argv)
+    t0 = time.perf_counter()
+    if args.what == "prepare":
+        api.run(config(end=WINDOW[0]), out=pathlib.Path(args.dir) / "prepare", progress=False, overwrite=True,
+                checkpoint_every=1)
+        print(json.dumps({"prepared": str(pathlib.Path(args.dir) / "prepare"), "wall_s": time.perf_counter() - t0}))
+        return
+    if args.what == "window":
+        cfg = config(end=WINDOW[1], limit=args.limit)
+        saved = checkpoint.load(pathlib.Path(args.dir) / "prepare" / CHECKPOINT)
+        saved["config"] = cfg
+        start = (saved["steps"], len(saved["rejections"]), saved["iterations"])
+    else:
+        cfg, saved, start = config(limit=args.limit), None, (0, 0, 0)
+    try:
+        summary = run(api.model_for(cfg), None, checkpoint=saved)
+    except RunError as err:
+        summary = err.summary
+    print(json.dumps({"what": args.what, "limit": cfg.time.spinodal_limit,
+                      **report(summary, start, time.perf_counter() - t0)}))
+
+
+if __name__ == "__main__":
+    main()
