@@ -152,6 +152,13 @@ class FilmEquations:
         """The unit traction u (Pa/m) of the cells ``support``: zero off the support, it moves
         the surface by one unit on it, ``(G u)|_S = 1`` (free half-space); the rest of the
         surface follows, ``G u``. Conjugate gradients on the restricted compliance to ``rtol``."""
+        return self.support_traction(support, np.ones(support.shape), rtol, "support unit traction")
+
+    def support_traction(self, support, w, rtol, what="support traction"):
+        """The traction t (Pa), zero off the cells ``support``, that displaces the surface by
+        ``w`` (m) on them: ``(G t)|_S = w|_S`` (free half-space; a flat punch for uniform w).
+        Conjugate gradients on the restricted compliance ``G_SS`` (symmetric positive
+        definite) to ``rtol``; raises RuntimeError if they miss it."""
         import scipy.sparse.linalg as spla
 
         shape, op = support.shape, self.operator
@@ -163,9 +170,9 @@ class FilmEquations:
         if precondition is not None:
             M = spla.LinearOperator((n, n), dtype=float,
                                     matvec=lambda v: (mask * precondition(mask * v.reshape(shape))).ravel())
-        x, info = spla.cg(A, mask.ravel(), rtol=rtol, atol=0.0, maxiter=500, M=M)
+        x, info = spla.cg(A, (mask * w).ravel(), rtol=rtol, atol=0.0, maxiter=500, M=M)
         if info != 0:
-            raise RuntimeError(f"support unit traction: conjugate gradients did not reach rtol = {rtol:g}")
+            raise RuntimeError(f"{what}: conjugate gradients did not reach rtol = {rtol:g}")
         return mask * x.reshape(shape)
 
     def carrying_the_load(self, q, apex):

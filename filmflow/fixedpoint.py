@@ -55,7 +55,7 @@ import fipy
 from .amg import AssembledSolver, LinearSolveError
 from .config import ResolutionWarning
 from .equations import mobility
-from .increments import FILM_FORM_CELLS, MAX_GMRES, FilmIncrement, crossover_wavenumber
+from .increments import FILM_FORM_CELLS, MAX_GMRES, FilmIncrement, crossover_wavenumber, stiffness
 from .state import StepResult
 
 
@@ -141,6 +141,13 @@ STALL_MARGIN = 1.5
 
 # the traction form's penalty factor on the thin cells (dq = 0 there)
 PENALTY = 1e6
+
+# A thin cell whose film is stiffer than STIFF_OVER_ELASTIC times the increment's elastic local
+# stiffness, -Pi' > STIFF_OVER_ELASTIC a (a film on a loaded pillar top, a dry cell), is held at
+# the film form's dh by a traction on those cells (FixedPoint._distributive_increment). Left to
+# follow the thick film's traction, on the paper-scale 20 um array the pillar-top films (40 nm,
+# -Pi' = 70 a) were thinned by 60-93% in one increment and the squeeze's steps stalled.
+STIFF_OVER_ELASTIC = 10.0
 
 # The change (the increment not yet taken) under-reads the error of the iterate it is
 # computed at by the increments still to come, a geometric series at the contraction rate
@@ -256,6 +263,7 @@ class FixedPoint:
 
             self.linear_q = AssembledSolver(traction_form, self._dq, rtol=linear_tolerance, maxiter=MAX_GMRES)
         self.last_stats = {}
+        self._stiff = None
 
     @property
     def linear(self):
@@ -283,7 +291,12 @@ class FixedPoint:
             k = np.pi / max(self.thin_cells * g.dx, self.thin_fraction * g.half_width)
             self._thin = self._crossover(h, dt) > k
             self._unit = None
-        self.film.assemble(h, dpi, dt, p, self.film_wavenumber(h, dt, distributive))
+        k0 = self.film_wavenumber(h, dt, distributive)
+        self.film.assemble(h, dpi, dt, p, k0)
+        if distributive:
+            a, _ = stiffness(e.contact_modulus, k0)
+            self._stiff = self._thin & (-np.broadcast_to(dpi, g.shape) > STIFF_OVER_ELASTIC * a)
+            self._stiff_unit = None
         if distributive:
             # the traction form's local compliance 1/a_q = 4 / (E* k_q) at the domain's longest
             # wave k_q = pi / (traction_fraction L): never below the half-space's 2 / (E* k), so
@@ -340,9 +353,12 @@ class FixedPoint:
         residual in the outer film was 1e3-1e4 times the starting one). The thin cells' traction
         is the whole surface's K(dh - dD) kept there, not a traction carried by the thin cells
         alone that makes dh exactly there: that is a flat-punch problem, singular at the
-        support's edge, whose spike at the thin/thick interface grows sharper with the grid."""
+        support's edge, whose spike at the thin/thick interface grows sharper with the grid.
+        Only where the film itself is stiff (``-Pi' > STIFF_OVER_ELASTIC a``: loaded pillar tops,
+        dry cells) is dh held at the film form's there, by the traction that makes it on those
+        cells (``FilmEquations.support_traction``): such a film carries its load like a punch."""
         e, g = self.equations, self.equations.grid
-        thin = self._thin
+        thin, dh1 = self._thin, None
         if thin.any():
             dh1 = self.increment(r)
             if self._unit is None:
@@ -359,7 +375,21 @@ class FixedPoint:
         c = (g.integral(dqh) + g.integral(dqt)) / g.integral(self._unit)
         dq = dqt + dqh - c * self._unit
         dD = dDt + c
-        return e.compliance(dq) + dD, dq, float(dD)
+        dh = e.compliance(dq) + dD
+        stiff = self._stiff
+        if dh1 is not None and stiff is not None and stiff.any():
+            # the stiff cells held at the film form's dh: the traction x on them that moves
+            # their surface by the difference, its load taken off through their unit traction,
+            # which moves their surface and the apex alike, so leaves h there as it is
+            if self._stiff_unit is None:
+                self._stiff_unit = e.support_unit_traction(stiff, self.traction_tolerance)
+            x = e.support_traction(stiff, np.where(stiff, dh1 - dh, 0.0), self.traction_tolerance,
+                                   "the stiff cells' traction")
+            c = g.integral(x) / g.integral(self._stiff_unit)
+            dq = dq + x - c * self._stiff_unit
+            dD = dD + c
+            dh = e.compliance(dq) + dD
+        return dh, dq, float(dD)
 
     def step(self, state, dt, guess=None):
         """One backward-Euler step of ``dt`` (s) from ``state``; ``guess`` a FilmState whose

@@ -237,6 +237,28 @@ def test_the_unit_traction_of_a_disc_support_is_sneddons_flat_punch():
     assert g.integral(u) == pytest.approx(ref.sneddon_punch_force(1.0, c, e.contact_modulus), rel=0.01)
 
 
+def test_the_traction_of_a_paraboloidal_displacement_on_a_disc_is_hertzs_pressure():
+    """FilmEquations.support_traction (which holds the stiff cells in the distributive
+    increment) on a disc of radius c given Hertz's displacement there, pi p0 (2c^2 - r^2) /
+    (4 c E*): zero off the disc, Hertz's pressure p0 sqrt(1 - r^2/c^2) on it. At 10 and 20 cells
+    across the radius the load is 5.4e-4 and 1.2e-4 off Hertz's 2 pi c^2 p0 / 3 (second order;
+    the bounds are 4-8x the measured errors), the inner half's pressure 9e-4 and 2.2e-4 of p0."""
+    model = soft(cells=128)
+    e, g = model.equations, model.grid
+    r = np.hypot(g.X, g.Y)
+    errors = []
+    for n, bound in ((10, 4e-3), (20, 1e-3)):
+        disc = r < n * g.dx
+        c = np.sqrt(g.integral(disc.astype(float)) / np.pi)
+        t = e.support_traction(disc, ref.hertz_displacement(r, 1e5, c, e.contact_modulus), rtol=1e-10)
+        assert np.all(t[~disc] == 0.0)
+        errors.append(abs(g.integral(t) / (2 * np.pi * c**2 * 1e5 / 3) - 1))
+        inner = r < 0.5 * c
+        assert np.max(np.abs(t[inner] - ref.hertz_pressure(r[inner], 1e5, c))) < bound * 1e5
+        assert errors[-1] < bound
+    assert errors[0] / errors[1] > 3.0
+
+
 @pytest.mark.parametrize("depth", [12, 3])
 def test_anderson_mixing_solves_a_linear_fixed_point(depth):
     # x = A x + b, A nonsymmetric with spectral radius 0.9: the plain iteration gains a factor
