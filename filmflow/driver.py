@@ -280,10 +280,9 @@ def run(model, writer=None, progress=False, control=None, stream=None, checkpoin
                 # step onto the end time rather than leave a sliver of a step after it
                 if remaining <= dt_try * 1.001 and remaining <= T.dt_max:
                     dt_try = remaining
-                base, dt_solve = control.problem(state, dt_try)
                 if growth is not None:
                     dt_try = spinodal_step(control, state, dt_try, growth, T.spinodal_limit)
-                    base, dt_solve = control.problem(state, dt_try)
+                base, dt_solve = control.problem(state, dt_try)
                 at = f"at t = {state.time:.6g} s"
                 where = f"{at} (step {summary.steps + 1}, dt = {dt_try:.3g} s)"
                 guess = control.predict(state, dt_try)
