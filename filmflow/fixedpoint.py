@@ -297,7 +297,6 @@ class FixedPoint:
             a, _ = stiffness(e.contact_modulus, k0)
             self._stiff = self._thin & (-np.broadcast_to(dpi, g.shape) > STIFF_OVER_ELASTIC * a)
             self._stiff_unit = None
-        if distributive:
             # the traction form's local compliance 1/a_q = 4 / (E* k_q) at the domain's longest
             # wave k_q = pi / (traction_fraction L): never below the half-space's 2 / (E* k), so
             # that no elastic mode is over-corrected. At a_q = a (k0 = pi/(2 dx)) the long waves
