@@ -1,0 +1,245 @@
+"""The morphology map: the dry spot's shape and growth over the pillar period and the contact pressure.
+
+The paper classifies its arrays by the force per pillar ``F_p = p0 d_p^2`` against the unit
+cell's critical forces ``F1`` (the elastomer first touches the base plane between pillars) and
+``F2`` (the base contacts of neighbouring cells merge; :func:`elastic.unitcell.critical_forces`):
+below F1 the elastomer rests on the pillar tops, above F2 every cell's centre is pressed to
+the base plane and drains on its own. It shows the diamond-shaped, fast spot on the sparse
+arrays and the irregular, slow one on the dense arrays at one pressure. This study runs the
+paper's case (the chosen isotherm, the 5 um defect, the pillars of the paper) over pillar periods
+``d_p / h_p`` = 10 ... 100 at three contact pressures around the paper's 145 kPa, at one contact
+radius (the sphere's radius and the load are set so that the Hertz contact keeps its radius
+``a`` and has the peak pressure ``p0``), and reduces each run to
+
+- ``anisotropy_40``: ``r_cl_axis / r_cl_diagonal`` when ``r_cl_axis`` first reaches 40 h_p
+  (1 round, sqrt(2) a diamond with its corners on the axes;
+  :func:`filmflow.diagnostics.anisotropy`); where the spot passed 40 h_p by joining dry film
+  outside it (the dense arrays' cells that dried by themselves) it is the merged region's ratio
+  at the first step past 40 h_p, and ``merged_40`` is 1;
+- ``growth_exponent``: beta of ``sqrt(A_dry) ~ (t - t_nuc)^beta`` fitted from
+  ``r_cl_axis`` = 2 defect radii to half the contact radius (beta > 1: the dry area
+  accelerates, as on the paper's flat substrate and sparse arrays; beta < 1: it decelerates,
+  as on its dense arrays, its Fig. 7b);
+- ``F_p = p_m d_p^2`` (N, at the mean contact pressure ``p_m = 2 p0 / 3``), ``F1``, ``F2`` (N)
+  and ``F_p / F1``, ``F_p / F2``.
+
+``study(out_dir)`` runs the table as a Dask sweep (each case in its own folder, reused when
+complete, resumed when killed) and writes ``morphology.csv``; :func:`figure` draws it.
+``python -m filmflow.morphology --out DIR`` is the command.
+"""
+
+import argparse
+import csv
+import math
+import pathlib
+
+import numpy as np
+
+from elastic import reference as ref
+from elastic.unitcell import critical_forces
+
+from .diagnostics import anisotropy, merged, nucleation_time
+from .paper import case_config
+
+PERIODS = (25e-6, 50e-6, 15e-6, 20e-6, 35e-6, 70e-6, 10e-6)
+"""Pillar periods d_p (m) of the map at the ``medium`` contact (a = 80 um): d_p / h_p = 10 ... 70
+at the paper's h_p = 1 um, in the order they run (the paper's two regimes first). At 100 um no pillar lies within 0.6 a of the defect there (the
+nearest at 71 um), so the map's sparse end is 70 um (its first diagonal pillar at 49.5 um)."""
+PRESSURES = (100e3, 145e3, 210e3)
+"""Hertz peak pressures p0 (Pa): the paper's 145 kPa and a factor ~1.45 either side."""
+LEVEL = 40
+"""The moment of the anisotropy: ``r_cl_axis = LEVEL h_p``."""
+END = 4.0
+"""End time (s) of a case that has not reached the contact edge: at a = 80 um the 25 um array's
+spot reaches it at 2.3 s (about 9 times sooner than at 250 um)."""
+
+
+def case(period, pressure, setting="medium"):
+    """The paper case of pillar period ``period`` (m) at the :data:`filmflow.paper.SETTINGS`
+    ``setting`` with the sphere's radius R and load F changed so that the Hertz contact keeps the
+    setting's radius a and has the peak pressure ``pressure`` (Pa):
+    ``F = 2 pi a^2 p0 / 3``, ``R = 4 E* a^3 / (3 F)``."""
+    if not (pressure > 0 and math.isfinite(pressure)):
+        raise ValueError(f"pressure = {pressure!r} Pa must be finite and > 0")
+    base = case_config(period, setting)
+    e_star = base.elastomer.contact_modulus
+    a = ref.hertz_contact_radius(base.load.force, base.elastomer.radius, e_star)
+    force = 2 * math.pi * a**2 * pressure / 3
+    radius = 4 * e_star * a**3 / (3 * force)
+    return base.updated({"elastomer": {"radius": radius}, "load": {"force": force}, "time": {"end": END}})
+
+
+def case_name(period, pressure):
+    """``dp025_p145``: d_p in um, p0 in kPa."""
+    return f"dp{round(period * 1e6):03d}_p{round(pressure / 1e3):03d}"
+
+
+def sweep(periods=PERIODS, pressures=PRESSURES, setting="medium"):
+    """The map's cases as a :class:`filmflow.sweep.Sweep` (product of ``pressures`` and
+    ``periods``; the paper's pressure first, so that a sweep stopped early has its row)."""
+    from .sweep import Case, Sweep
+
+    order = sorted(pressures, key=lambda p: abs(math.log(p / 145e3)))
+    cases = tuple(Case(case_name(d, p), {"pressure": p, "substrate.period": d}, case(d, p, setting))
+                  for p in order for d in periods)
+    return Sweep(cases, ("pressure", "substrate.period"), "product",
+                 {"pressure": list(order), "substrate.period": list(periods)})
+
+
+def growth_exponent(rows, defect_radius, contact_radius):
+    """beta of ``sqrt(A_dry) ~ (t - t_nuc)^beta``, fitted in log-log over the rows with
+    ``2 defect_radius <= r_cl_axis <= contact_radius / 2`` (m); None with fewer than 4 rows."""
+    t_nuc = nucleation_time(rows)
+    if t_nuc is None:
+        return None
+    pts = [(r["time"] - t_nuc, math.sqrt(r["A_dry"])) for r in rows
+           if r["A_dry"] > 0 and 2 * defect_radius <= r["r_cl_axis"] <= contact_radius / 2 and r["time"] > t_nuc]
+    if len(pts) < 4:
+        return None
+    tt, s = np.log(np.array(pts)).T
+    return float(np.polyfit(tt, s, 1)[0])
+
+
+def shape_at(rows, radius):
+    """``(r_cl_axis / r_cl_diagonal, merged)`` when ``r_cl_axis`` first reaches ``radius`` (m):
+    interpolated in time as :func:`filmflow.diagnostics.anisotropy` if the spot grew there,
+    else (it jumped there by joining dry film outside it) the ratio at the first row past it
+    with ``merged = True``; ``(None, False)`` if never reached or the diagonal is still dry-free."""
+    for prev, row in zip(rows, rows[1:]):
+        if prev["r_cl_axis"] < radius <= row["r_cl_axis"]:
+            if merged(prev, row):
+                ratio = row["r_cl_axis"] / row["r_cl_diagonal"] if row["r_cl_diagonal"] > 0 else None
+                return ratio, ratio is not None
+            return anisotropy([prev, row], radius, levels=(1,))["1"], False
+    return None, False
+
+
+def metrics(rows, config):
+    """The map's quantities (module docstring) of one run's diagnostics ``rows``."""
+    sub = config.substrate
+    a = ref.hertz_contact_radius(config.load.force, config.elastomer.radius, config.elastomer.contact_modulus)
+    p0 = ref.hertz_peak_pressure(a, config.elastomer.radius, config.elastomer.contact_modulus)
+    ratio, joined = shape_at(rows, LEVEL * sub.pillar_height)
+    out = {"anisotropy_40": ratio, "merged_40": int(joined),
+           "growth_exponent": growth_exponent(rows, config.defect.radius, a),
+           "t_nuc": nucleation_time(rows), "contact_radius": a, "p0": p0}
+    if math.isfinite(sub.period):
+        cf = critical_forces(period=sub.period, radius=sub.pillar_radius, height=sub.pillar_height,
+                             young=config.elastomer.young, poisson=config.elastomer.poisson,
+                             edge_width=sub.edge_width)
+        f_p = 2 * p0 / 3 * sub.period**2
+        out.update(F_p=f_p, F1=cf["F1"], F2=cf["F2"],
+                   F_p_over_F1=f_p / cf["F1"] if cf["F1"] else None,
+                   F_p_over_F2=f_p / cf["F2"] if cf["F2"] else None)
+    return out
+
+
+COLUMNS = ("case", "pressure", "period", "status", "t_nuc", "t_edge", "anisotropy_40", "merged_40", "growth_exponent",
+           "F_p", "F1", "F2", "F_p_over_F1", "F_p_over_F2", "contact_radius", "p0", "steps", "wall_time", "message")
+
+
+def _rows(diagnostics):
+    """``{column: array}`` (:func:`filmflow.io.read_diagnostics`) as one dict per accepted step."""
+    names = list(diagnostics)
+    return [dict(zip(names, map(float, values))) for values in zip(*diagnostics.values())]
+
+
+def case_row(case_, summary, run_dir):
+    """The map's row of one case: its values, the run's ``status`` and, for a completed or
+    stopped run with diagnostics, :func:`metrics`."""
+    from .io import read_diagnostics
+
+    row = {"case": case_.name, "pressure": case_.values["pressure"], "period": case_.values["substrate.period"],
+           "status": summary.get("status"), "t_edge": summary.get("t_edge"), "steps": summary.get("steps"),
+           "wall_time": summary.get("wall_time"), "message": summary.get("message", "")}
+    if pathlib.Path(run_dir, "run.nc").exists():
+        row.update(metrics(_rows(read_diagnostics(run_dir)), case_.config))
+    return row
+
+
+def study(out_dir, periods=PERIODS, pressures=PRESSURES, setting="medium", workers=2, log=print):
+    """Run the map (:func:`sweep`) under ``out_dir`` as a Dask sweep with ``workers`` processes
+    and write ``out_dir/morphology.csv`` (:data:`COLUMNS`, SI units); return its rows."""
+    from .sweep import run_sweep, write_table
+
+    sw = sweep(periods, pressures, setting)
+    out_dir = pathlib.Path(out_dir)
+    run_sweep(sw, out_dir, workers=workers, log=log)
+    rows = [case_row(c, _summary(out_dir / c.name), out_dir / c.name) for c in sw.cases]
+    write_table([{k: r.get(k) for k in COLUMNS} for r in rows], out_dir / "morphology.csv")
+    return rows
+
+
+def _summary(run_dir):
+    import json
+
+    path = pathlib.Path(run_dir, "summary.json")
+    return json.loads(path.read_text()) if path.exists() else {"status": "missing"}
+
+
+def read(path):
+    """The rows of a morphology.csv (numbers as floats, empty cells as None)."""
+    def value(v):
+        if v == "":
+            return None
+        try:
+            return float(v)
+        except ValueError:
+            return v
+
+    with open(path, newline="") as fh:
+        return [{k: value(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def figure(rows, path):
+    """The map as a figure: (a) the anisotropy at r_cl_axis = 40 h_p and (b) the growth exponent
+    of sqrt(A_dry) against d_p / h_p, one line per contact pressure; (c) the anisotropy against
+    F_p / F2, where the pressures collapse onto one curve if the force per pillar against the
+    cell's critical force decides the shape. Returns ``[path]``."""
+    from .plots import _save, new_figure
+
+    fig = new_figure(13.0, 3.8)
+    axes = [fig.add_subplot(1, 3, k + 1) for k in range(3)]
+    for p in sorted({r["pressure"] for r in rows}):
+        mine = sorted((r for r in rows if r["pressure"] == p), key=lambda r: r["period"])
+        label = f"p0 = {p / 1e3:.0f} kPa"
+        d = [r["period"] / 1e-6 for r in mine]
+        for ax, key in zip(axes[:2], ("anisotropy_40", "growth_exponent")):
+            y = [np.nan if r.get(key) is None else r[key] for r in mine]
+            ax.plot(d, y, "o-", label=label)
+        x = [np.nan if r.get("F_p_over_F2") is None else r["F_p_over_F2"] for r in mine]
+        y = [np.nan if r.get("anisotropy_40") is None else r["anisotropy_40"] for r in mine]
+        axes[2].plot(x, y, "o", label=label)
+    axes[0].axhline(math.sqrt(2), color="grey", lw=0.8, ls="--")
+    axes[0].text(0.02, math.sqrt(2), " diamond", va="bottom", fontsize=8, transform=axes[0].get_yaxis_transform())
+    axes[1].axhline(1.0, color="grey", lw=0.8, ls="--")
+    axes[2].axvline(1.0, color="grey", lw=0.8, ls="--")
+    axes[2].axhline(math.sqrt(2), color="grey", lw=0.8, ls="--")
+    axes[0].set_ylabel(f"r_cl_axis / r_cl_diagonal at r_cl_axis = {LEVEL} h_p")
+    axes[1].set_ylabel("beta: sqrt(A_dry) ~ (t - t_nuc)^beta")
+    axes[2].set_ylabel(f"anisotropy at {LEVEL} h_p")
+    for ax in axes[:2]:
+        ax.set_xscale("log")
+        ax.set_xlabel("d_p / h_p")
+    axes[2].set_xscale("log")
+    axes[2].set_xlabel("F_p / F2 (force per pillar over the cells' merging force)")
+    for ax, tag in zip(axes, "abc"):
+        ax.set_title(f"({tag})", loc="left", fontsize=9)
+    axes[0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m filmflow.morphology",
+                                     description="Map the dry spot's shape and growth over the pillar period and "
+                                                 "the contact pressure at a = 80 um.")
+    parser.add_argument("--out", required=True, help="folder of the case runs, morphology.csv and morphology.png")
+    parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    args = parser.parse_args(argv)
+    rows = study(args.out, workers=args.workers)
+    figure(rows, pathlib.Path(args.out) / "morphology.png")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
