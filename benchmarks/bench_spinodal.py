@@ -4,6 +4,7 @@ fixed-point iterations (and those in rejected attempts), wall time, t_nuc and t_
     python benchmarks/bench_spinodal.py prepare DIR            # run to t = 0.25 s, keep the checkpoint
     python benchmarks/bench_spinodal.py window DIR --limit 0   # from it over nucleation, to t = 0.34 s
     python benchmarks/bench_spinodal.py edge --limit 0.5       # the whole case, to the contact edge
+    python benchmarks/bench_spinodal.py edge --growth cell     # the limit from the cell-local rate
 
 The case: ``filmflow.paper.case_config(25e-6, "medium")`` with 4 pillar rows (an 80 um contact,
 240^2 solved cells of 0.625 um on the quarter; nucleation at t ~ 0.30 s, the edge at ~2.3 s).
@@ -16,8 +17,13 @@ import json
 import pathlib
 import time
 
+import numpy as np
+
 from filmflow import api, checkpoint
+from filmflow.coupling import CoupledFilm
+from filmflow.equations import mobility
 from filmflow.io import CHECKPOINT
+from filmflow.wetting import fastest_growth_rate
 from filmflow.driver import RunError, run
 from filmflow.paper import case_config
 
@@ -31,6 +37,15 @@ def config(end=None, limit=None):
     if limit is not None:
         cfg = cfg.updated({"time": {"spinodal_limit": limit}})
     return cfg
+
+
+def cell_local_growth(model, state):
+    """The largest cell-local rate: each cell a flat film of its own thickness (no packet size)."""
+    e = model.equations
+    if e.disjoining is None or e.rigid:
+        return 0.0
+    _, dpi = e.disjoining_pressure(state.h)
+    return float(np.max(fastest_growth_rate(dpi, mobility(state.h, e.viscosity), e.contact_modulus, np.pi / e.grid.dx)))
 
 
 def report(summary, start, wall):
@@ -49,7 +64,12 @@ def main(argv=None):
     parser.add_argument("what", choices=("prepare", "window", "edge"))
     parser.add_argument("dir", nargs="?", help="the directory of the prepared checkpoint (prepare, window)")
     parser.add_argument("--limit", type=float, default=None, help="time.spinodal_limit (default: the config's)")
+    parser.add_argument("--growth", choices=("packet", "cell"), default="packet",
+                        help="the growth rate the limit uses: the wave packets' (production) or the "
+                             "largest cell-local one (wetting.fastest_growth_rate: the lever's baseline)")
     args = parser.parse_args(argv)
+    if args.growth == "cell":
+        CoupledFilm.fastest_growth = cell_local_growth
     t0 = time.perf_counter()
     if args.what == "prepare":
         api.run(config(end=WINDOW[0]), out=pathlib.Path(args.dir) / "prepare", progress=False, overwrite=True,
@@ -67,7 +87,7 @@ def main(argv=None):
         summary = run(api.model_for(cfg), None, checkpoint=saved)
     except RunError as err:
         summary = err.summary
-    print(json.dumps({"what": args.what, "limit": cfg.time.spinodal_limit,
+    print(json.dumps({"what": args.what, "limit": cfg.time.spinodal_limit, "growth": args.growth,
                       **report(summary, start, time.perf_counter() - t0)}))
 
 

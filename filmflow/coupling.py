@@ -28,7 +28,7 @@ from .config import ResolutionWarning  # re-exported: tests and users import it 
 from .equations import FilmEquations, mobility
 from .fixedpoint import FixedPoint, RigidSecant
 from .grid import FilmGrid
-from .wetting import DisjoiningPressure, adhesion_from_config, fastest_growth_rate
+from .wetting import DisjoiningPressure, adhesion_from_config, packet_growth_rate
 
 
 class CoupledFilm:
@@ -177,16 +177,16 @@ class CoupledFilm:
         return self.hertz_state(gap) if start == "hertz" else self.undeformed_state(gap)
 
     def fastest_growth(self, state):
-        """The growth rate (1/s) of the film's fastest spinodal mode in ``state``: the largest
-        over the cells of :func:`filmflow.wetting.fastest_growth_rate` (each cell a flat film
-        of its own thickness, its own adhesion energy; modes up to the grid's pi/dx); 0 without
-        wetting. The driver keeps ``sigma dt_eff <= time.spinodal_limit`` with it."""
+        """The growth rate (1/s) of the film's fastest spinodal wave packet in ``state``
+        (:func:`filmflow.wetting.packet_growth_rate`: the dispersion relation of a flat film
+        averaged over the packet's size, modes up to the grid's pi/dx, each cell its own
+        adhesion energy); 0 without wetting. The driver keeps ``sigma dt_eff <=
+        time.spinodal_limit`` with it."""
         e = self.equations
         if e.disjoining is None or e.rigid:
             return 0.0
         _, dpi = e.disjoining_pressure(state.h)
-        rates = fastest_growth_rate(dpi, mobility(state.h, e.viscosity), e.contact_modulus, np.pi / e.grid.dx)
-        return float(np.max(rates))
+        return packet_growth_rate(dpi, mobility(state.h, e.viscosity), e.contact_modulus, e.grid.dx)
 
     # ---------------------------------------------------------------- the step
     def step(self, state, dt, guess=None):

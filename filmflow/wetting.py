@@ -103,6 +103,46 @@ def fastest_growth_rate(dpi, mobility, contact_modulus, k_max):
     return mobility * k**2 * np.maximum(dpi - contact_modulus * k / 2.0, 0.0)
 
 
+PACKET_WIDTH = 0.4
+"""Width of the wave packets of :func:`packet_growth_rate`: a Gaussian envelope of standard
+deviation ``PACKET_WIDTH / k`` about a mode of wavenumber k. Chosen against the exact largest
+eigenvalue of the linearised film equation across a Gaussian band of Pi' (0.3-5 um wide,
+peak Pi' 0.3-3e12 Pa/m; docs/numerics.md section 5.2): at 0.4 the estimate lies between 1.05
+and 2.92 times the exact rate on every band whose rate is not negligible; at 0.5 it fell below
+the exact rate on the narrow bands, at 0.3 it reached 8 times it."""
+
+
+def packet_growth_rate(dpi, mobility, contact_modulus, dx, ratio=1.25, width=PACKET_WIDTH):
+    """The growth rate (1/s) of the fastest spinodal wave packet on a film of 2-D fields
+    ``dpi`` Pi'(h) (Pa/m) and ``mobility`` M(h) (m^3/(Pa s)) on square cells of ``dx`` (m),
+    mirror planes at the edges:
+
+        sigma = max over k, x of  k^2 [G_l * (M Pi')](x) - (E* k^3 / 2) [G_l * M](x),   l = width / k
+
+    the dispersion relation of :func:`fastest_growth_rate` averaged over a Gaussian envelope
+    G_l of the packet's own size. A mode needs room: across a contact line's narrow band of
+    large Pi' the cell-local maximum overstates the film's largest growth rate up to a
+    thousandfold, while on a film unstable over many wavelengths this is that maximum
+    (within 5%: the wavenumbers are ``pi/dx`` divided by powers of ``ratio``). The averages
+    are Gaussian filters in the cosine transform (the mirror planes' even extension)."""
+    import scipy.fft
+
+    dpi = np.asarray(dpi, dtype=float)
+    mobility = np.asarray(mobility, dtype=float)
+    n = dpi.shape
+    a = scipy.fft.dctn(mobility * dpi, type=2)
+    b = scipy.fft.dctn(mobility, type=2)
+    q2 = sum(np.meshgrid(*[(np.pi * np.arange(m) / (m * dx)) ** 2 for m in n], indexing="ij"))
+    bound = float(np.max(mobility * np.maximum(dpi, 0.0)))  # no average exceeds it
+    best, k, k_min = 0.0, np.pi / dx, np.pi / (max(n) * dx)
+    while k >= k_min and k * k * bound > best:
+        g = np.exp(-q2 * (width / k) ** 2 / 2)
+        rate = k * k * (scipy.fft.idctn(a * g, type=2) - contact_modulus * k / 2 * scipy.fft.idctn(b * g, type=2))
+        best = max(best, float(rate.max()))
+        k /= ratio
+    return best
+
+
 def defect_field(X, Y, background, defect_energy, radius, edge_width, centre=(0.0, 0.0)):
     """Spreading energy W(x, y) (J/m^2) with a chemical defect: a disc of ``radius`` (m) about
     ``centre`` where W is ``defect_energy``, joined to ``background`` (number or field) by the

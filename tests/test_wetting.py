@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from filmflow.wetting import DisjoiningPressure, contact_angle_field, fastest_growth_rate, spreading_energy
+from filmflow.reference import band_growth_rate
+from filmflow.wetting import (DisjoiningPressure, contact_angle_field, fastest_growth_rate, packet_growth_rate,
+                              spreading_energy)
 
 
 @pytest.mark.parametrize("n, m", [(3, 2), (9, 3), (4.5, 1.5)])
@@ -242,3 +244,30 @@ def test_imperfect_substrate_reaches_the_model():
     w = model.disjoining.adhesion_energy
     theta = np.degrees(np.arccos(1 - w / 0.022))
     assert theta.std() == pytest.approx(5.0, rel=0.05) and theta.mean() == pytest.approx(30.0, abs=1.0)
+
+
+@pytest.mark.parametrize("dpi", [3e11, 1e12, 3e12])
+def test_the_packet_growth_rate_of_a_uniform_film_is_the_fastest_mode(dpi):
+    # a film unstable everywhere holds every wavelength: the packets' rate is the closed form,
+    # within the 5% the wavenumber ladder (ratio 1.25) can miss the maximum by
+    es, mob, dx = 1.82e6, (100e-9) ** 3 / (12 * 0.2646), 0.625e-6
+    got = packet_growth_rate(np.full((256, 256), dpi), np.full((256, 256), mob), es, dx)
+    exact = fastest_growth_rate(dpi, mob, es, np.pi / dx)
+    assert 0.95 * exact <= got <= exact * (1 + 1e-12)
+
+
+@pytest.mark.parametrize("peak, width", [(3e12, 0.5e-6), (3e12, 2e-6), (1e12, 0.5e-6), (1e12, 1e-6), (1e12, 2e-6)])
+def test_the_packet_growth_rate_bounds_the_exact_rate_of_an_unstable_band(peak, width):
+    # a band of large Pi' on a stable film (a contact line's zone): the exact largest eigenvalue
+    # of the linearised equation, modes along the band included, against the estimate. It must
+    # not fall below the exact rate (the step limit would let a mode outgrow the step) and stays
+    # within 3 times it, where the cell-local maximum overstates the narrow weak band 24-fold
+    es, mob, n, dx = 1.82e6, (100e-9) ** 3 / (12 * 0.2646), 256, 0.2e-6
+    x = (np.arange(n) - n / 2 + 0.5) * dx
+    dpi = -1e10 + peak * np.exp(-x**2 / (2 * width**2))
+    exact, _ = band_growth_rate(dpi, mob, es, dx, np.concatenate([[0.0], np.geomspace(1e4, 2e7, 25)]))
+    got = packet_growth_rate(np.tile(dpi[:, None], (1, 8)), np.full((n, 8), mob), es, dx)
+    assert exact > 0
+    assert exact <= got <= 3 * exact
+    if (peak, width) == (1e12, 0.5e-6):
+        assert fastest_growth_rate(dpi, mob, es, np.pi / dx).max() > 20 * exact
