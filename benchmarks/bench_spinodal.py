@@ -5,6 +5,8 @@ fixed-point iterations (and those in rejected attempts), wall time, t_nuc and t_
     python benchmarks/bench_spinodal.py window DIR --limit 0   # from it over nucleation, to t = 0.34 s
     python benchmarks/bench_spinodal.py edge --limit 0.5       # the whole case, to the contact edge
     python benchmarks/bench_spinodal.py edge --growth cell     # the limit from the cell-local rate
+    python benchmarks/bench_spinodal.py window --start CKPT --setting full --period 20e-6 --end 4.1
+                                                               # from a paper-scale run's checkpoint
 
 The case: ``filmflow.paper.case_config(25e-6, "medium")`` with 4 pillar rows (an 80 um contact,
 240^2 solved cells of 0.625 um on the quarter; nucleation at t ~ 0.30 s, the edge at ~2.3 s).
@@ -30,8 +32,10 @@ from filmflow.paper import case_config
 WINDOW = (0.25, 0.34)  # s: from before the nucleation (t ~ 0.30 s) to after it
 
 
-def config(end=None, limit=None):
-    cfg = case_config(25e-6, "medium").updated({"substrate": {"rows": 4}})
+def config(end=None, limit=None, period=25e-6, setting="medium"):
+    cfg = case_config(period, setting)
+    if setting == "medium":
+        cfg = cfg.updated({"substrate": {"rows": 4}})
     if end is not None:
         cfg = cfg.updated({"time": {"end": end}})
     if limit is not None:
@@ -67,6 +71,10 @@ def main(argv=None):
     parser.add_argument("--growth", choices=("packet", "cell"), default="packet",
                         help="the growth rate the limit uses: the wave packets' (production) or the "
                              "largest cell-local one (wetting.fastest_growth_rate: the lever's baseline)")
+    parser.add_argument("--start", help="window: start from this checkpoint file instead of DIR/prepare's")
+    parser.add_argument("--setting", default="medium", help="window --start: the paper setting of its case")
+    parser.add_argument("--period", type=float, default=25e-6, help="window --start: the pillar period (m)")
+    parser.add_argument("--end", type=float, default=None, help=f"window: end time (s; default {WINDOW[1]})")
     args = parser.parse_args(argv)
     if args.growth == "cell":
         CoupledFilm.fastest_growth = cell_local_growth
@@ -77,8 +85,8 @@ def main(argv=None):
         print(json.dumps({"prepared": str(pathlib.Path(args.dir) / "prepare"), "wall_s": time.perf_counter() - t0}))
         return
     if args.what == "window":
-        cfg = config(end=WINDOW[1], limit=args.limit)
-        saved = checkpoint.load(pathlib.Path(args.dir) / "prepare" / CHECKPOINT)
+        cfg = config(end=args.end or WINDOW[1], limit=args.limit, period=args.period, setting=args.setting)
+        saved = checkpoint.load(args.start or pathlib.Path(args.dir) / "prepare" / CHECKPOINT)
         saved["config"] = cfg
         start = (saved["steps"], len(saved["rejections"]), saved["iterations"])
     else:
