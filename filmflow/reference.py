@@ -27,7 +27,7 @@ def band_growth_rate(dpi, mobility, contact_modulus, dx, wavenumbers_y):
     """The exact largest growth rate (1/s) of the linearised film equation on a film that
     varies in x only (periodic, cells of ``dx`` m; ``dpi`` Pi'(x) in Pa/m, ``mobility`` M in
     m^3/(Pa s), a number), over the modes ``f(x) exp(i k_y y)`` with ``k_y`` in
-    ``wavenumbers_y`` (rad/m):
+    ``wavenumbers_y`` (rad/m)::
 
         sigma f = d/dx(M d/dx P f) - M k_y^2 P f,    P f = (E*/2) |k| f - Pi'(x) f,   |k| = sqrt(k_x^2 + k_y^2)
 

@@ -115,7 +115,7 @@ the exact rate on the narrow bands, at 0.3 it reached 8 times it."""
 def packet_growth_rate(dpi, mobility, contact_modulus, dx, ratio=1.25, width=PACKET_WIDTH):
     """The growth rate (1/s) of the fastest spinodal wave packet on a film of 2-D fields
     ``dpi`` Pi'(h) (Pa/m) and ``mobility`` M(h) (m^3/(Pa s)) on square cells of ``dx`` (m),
-    mirror planes at the edges:
+    mirror planes at the edges::
 
         sigma = max over k, x of  k^2 [G_l * (M Pi')](x) - (E* k^3 / 2) [G_l * M](x),   l = width / k
 
