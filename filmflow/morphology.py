@@ -24,12 +24,15 @@ radius (the sphere's radius and the load are set so that the Hertz contact keeps
   and ``F_p / F1``, ``F_p / F2``.
 
 ``study(out_dir)`` runs the table as a Dask sweep (each case in its own folder, reused when
-complete, resumed when killed) and writes ``morphology.csv``; :func:`figure` draws it.
-``python -m filmflow.morphology --out DIR`` is the command.
+complete, resumed when killed), keeps a small record of each case (its diagnostics rows and
+configuration, :func:`record_case`) and rebuilds ``morphology.csv`` from the records
+(:func:`table`), so that the map can be redrawn from a repository and grown over several
+sittings; :func:`figure` draws it. ``python -m filmflow.morphology --out DIR`` is the command.
 """
 
 import argparse
 import csv
+import functools
 import math
 import pathlib
 
@@ -114,6 +117,13 @@ def shape_at(rows, radius):
     return None, False
 
 
+@functools.lru_cache(maxsize=None)
+def _critical_forces(period, radius, height, young, poisson, edge_width):
+    # a property of the cell alone: the map's pressures share it
+    return critical_forces(period=period, radius=radius, height=height, young=young, poisson=poisson,
+                           edge_width=edge_width)
+
+
 def metrics(rows, config):
     """The map's quantities (module docstring) of one run's diagnostics ``rows``."""
     sub = config.substrate
@@ -124,9 +134,8 @@ def metrics(rows, config):
            "growth_exponent": growth_exponent(rows, config.defect.radius, a),
            "t_nuc": nucleation_time(rows), "contact_radius": a, "p0": p0}
     if math.isfinite(sub.period):
-        cf = critical_forces(period=sub.period, radius=sub.pillar_radius, height=sub.pillar_height,
-                             young=config.elastomer.young, poisson=config.elastomer.poisson,
-                             edge_width=sub.edge_width)
+        cf = _critical_forces(sub.period, sub.pillar_radius, sub.pillar_height, config.elastomer.young,
+                              config.elastomer.poisson, sub.edge_width)
         f_p = 2 * p0 / 3 * sub.period**2
         out.update(F_p=f_p, F1=cf["F1"], F2=cf["F2"],
                    F_p_over_F1=f_p / cf["F1"] if cf["F1"] else None,
@@ -144,37 +153,88 @@ def _rows(diagnostics):
     return [dict(zip(names, map(float, values))) for values in zip(*diagnostics.values())]
 
 
-def case_row(case_, summary, run_dir):
-    """The map's row of one case: its values, the run's ``status`` and, for a completed or
-    stopped run with diagnostics, :func:`metrics`."""
-    from .io import read_diagnostics
+def record_case(run_dir, record_dir, name):
+    """Write the committed record of one case: ``record_dir/<name>.csv`` (its diagnostics rows,
+    one per accepted step, SI units), ``<name>.toml`` (its configuration) and ``<name>.json``
+    (status, steps, wall time, message). Returns the three paths; nothing if the run has no
+    ``run.nc`` yet."""
+    import json
+    import shutil
 
-    row = {"case": case_.name, "pressure": case_.values["pressure"], "period": case_.values["substrate.period"],
-           "status": summary.get("status"), "t_edge": summary.get("t_edge"), "steps": summary.get("steps"),
-           "wall_time": summary.get("wall_time"), "message": summary.get("message", "")}
-    if pathlib.Path(run_dir, "run.nc").exists():
-        row.update(metrics(_rows(read_diagnostics(run_dir)), case_.config))
+    from .io import read_diagnostics
+    from .sweep import write_table
+
+    run_dir, record_dir = pathlib.Path(run_dir), pathlib.Path(record_dir)
+    if not (run_dir / "run.nc").exists():
+        return []
+    record_dir.mkdir(parents=True, exist_ok=True)
+    paths = [record_dir / f"{name}.{ext}" for ext in ("csv", "toml", "json")]
+    write_table(_rows(read_diagnostics(run_dir)), paths[0])
+    shutil.copyfile(run_dir / "config.toml", paths[1])
+    summary = _summary(run_dir)
+    keep = {k: summary.get(k) for k in ("status", "message", "steps", "rejected", "iterations", "wall_time",
+                                        "wall_time_total", "final_time", "t_nuc", "t_edge", "filmflow_version")}
+    paths[2].write_text(json.dumps(keep, indent=1) + "\n")
+    return paths
+
+
+def case_row(record_dir, name):
+    """The map's row of the case ``name`` from its record in ``record_dir``
+    (:func:`record_case`): the run's status and :func:`metrics` of its diagnostics rows."""
+    import json
+
+    from .config import Config
+
+    record_dir = pathlib.Path(record_dir)
+    config = Config.from_toml(record_dir / f"{name}.toml")
+    summary = json.loads((record_dir / f"{name}.json").read_text())
+    rows = [{k: float(v) for k, v in r.items()} for r in read(record_dir / f"{name}.csv")]
+    a = ref.hertz_contact_radius(config.load.force, config.elastomer.radius, config.elastomer.contact_modulus)
+    row = {"case": name, "pressure": ref.hertz_peak_pressure(a, config.elastomer.radius,
+                                                             config.elastomer.contact_modulus),
+           "period": config.substrate.period, "status": summary.get("status"), "t_edge": summary.get("t_edge"),
+           "steps": summary.get("steps"), "wall_time": summary.get("wall_time_total") or summary.get("wall_time"),
+           "message": summary.get("message", "")}
+    row.update(metrics(rows, config))
     return row
 
 
-def study(out_dir, periods=PERIODS, pressures=PRESSURES, setting="medium", workers=2, log=print):
+def table(record_dir):
+    """Every case recorded in ``record_dir`` as the map's rows (:data:`COLUMNS`), written to
+    ``record_dir/morphology.csv``; returns the rows."""
+    from .sweep import write_table
+
+    record_dir = pathlib.Path(record_dir)
+    names = sorted(p.stem for p in record_dir.glob("*.toml"))
+    rows = [{k: r.get(k) for k in COLUMNS} for r in (case_row(record_dir, n) for n in names)]
+    if rows:
+        write_table(rows, record_dir / "morphology.csv")
+    return rows
+
+
+def study(out_dir, record_dir=None, periods=PERIODS, pressures=PRESSURES, setting="medium", workers=2, log=print):
     """Run the map (:func:`sweep`) under ``out_dir`` as a Dask sweep with ``workers`` processes
-    and write ``out_dir/morphology.csv`` (:data:`COLUMNS`, SI units); return its rows."""
-    from .sweep import run_sweep, write_table
+    (completed cases reused, killed ones resumed), record each case into ``record_dir``
+    (default ``out_dir/records``; :func:`record_case`) and write its ``morphology.csv``
+    (:func:`table`); return the rows."""
+    from .sweep import run_sweep
 
     sw = sweep(periods, pressures, setting)
     out_dir = pathlib.Path(out_dir)
-    run_sweep(sw, out_dir, workers=workers, log=log)
-    rows = [case_row(c, _summary(out_dir / c.name), out_dir / c.name) for c in sw.cases]
-    write_table([{k: r.get(k) for k in COLUMNS} for r in rows], out_dir / "morphology.csv")
-    return rows
+    record_dir = out_dir / "records" if record_dir is None else pathlib.Path(record_dir)
+    try:
+        run_sweep(sw, out_dir, workers=workers, log=log)
+    finally:  # a stopped sweep keeps what its cases reached
+        for c in sw.cases:
+            record_case(out_dir / c.name, record_dir, c.name)
+    return table(record_dir)
 
 
 def _summary(run_dir):
     import json
 
     path = pathlib.Path(run_dir, "summary.json")
-    return json.loads(path.read_text()) if path.exists() else {"status": "missing"}
+    return json.loads(path.read_text()) if path.exists() else {"status": "running or killed"}
 
 
 def read(path):
@@ -234,10 +294,11 @@ def main(argv=None):
                                      description="Map the dry spot's shape and growth over the pillar period and "
                                                  "the contact pressure at a = 80 um.")
     parser.add_argument("--out", required=True, help="folder of the case runs, morphology.csv and morphology.png")
+    parser.add_argument("--records", help="folder of the per-case records and morphology.csv (default OUT/records)")
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     args = parser.parse_args(argv)
-    rows = study(args.out, workers=args.workers)
-    figure(rows, pathlib.Path(args.out) / "morphology.png")
+    rows = study(args.out, args.records, workers=args.workers)
+    figure(rows, pathlib.Path(args.records or pathlib.Path(args.out) / "records") / "morphology.png")
     return 0
 
 

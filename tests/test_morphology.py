@@ -70,3 +70,27 @@ def test_the_shape_of_a_growing_diamond_and_of_a_merge():
     ratio, joined = morphology.shape_at(merge, 40e-6)
     assert ratio == pytest.approx(3.0) and joined
     assert morphology.shape_at(merge, 50e-6) == (None, False)
+
+
+def test_the_map_is_rebuilt_from_committed_records(tmp_path):
+    # a recorded case (its rows, configuration and summary, as record_case writes them) gives
+    # the map's row: the asked pressure and period, the power law's exponent, the critical forces
+    import json
+
+    from filmflow.sweep import write_table
+
+    cfg = morphology.case(25e-6, 210e3)
+    rows = [dict(r, r_cl_diagonal=r["r_cl_axis"], A_spot=r["A_dry"]) for r in _power_law_rows(1.5)]
+    write_table(rows, tmp_path / "dp025_p210.csv")
+    (tmp_path / "dp025_p210.toml").write_text(cfg.to_toml())
+    (tmp_path / "dp025_p210.json").write_text(json.dumps({"status": "completed", "t_edge": 1.2, "steps": 80}))
+    (row,) = morphology.table(tmp_path)
+    assert row["case"] == "dp025_p210" and row["status"] == "completed"
+    assert row["pressure"] == pytest.approx(210e3, rel=1e-9) and row["period"] == 25e-6
+    assert row["growth_exponent"] == pytest.approx(1.5, rel=1e-9)
+    assert row["anisotropy_40"] == pytest.approx(1.0) and row["merged_40"] == 0
+    # F_p at the mean pressure 2 p0 / 3; the cell first touches the base plane (F1), then merges (F2)
+    assert row["F_p"] == pytest.approx(2 * 210e3 / 3 * (25e-6) ** 2, rel=1e-9)
+    assert 0 < row["F1"] < row["F2"]
+    assert (tmp_path / "morphology.csv").exists()
+    assert morphology.read(tmp_path / "morphology.csv")[0]["case"] == "dp025_p210"
