@@ -14,8 +14,10 @@ radius (the sphere's radius and the load are set so that the Hertz contact keeps
 - ``anisotropy_40``: ``r_cl_axis / r_cl_diagonal`` when ``r_cl_axis`` first reaches 40 h_p
   (1 round, sqrt(2) a diamond with its corners on the axes;
   :func:`filmflow.diagnostics.anisotropy`); where the spot passed 40 h_p by joining dry film
-  outside it (the dense arrays' cells that dried by themselves) it is the merged region's ratio
-  at the first step past 40 h_p, and ``merged_40`` is 1;
+  outside it (the dense arrays' cells or the contact's rim that dried by themselves) it is the
+  merged region's ratio at the first step past 40 h_p, and ``merged_40`` is 1; the same at
+  20 h_p (``anisotropy_20``, ``merged_20``), the paper's first Fig. 5 moment, which a small
+  contact's spot reaches before its rim (0.6 a) has dried;
 - ``growth_exponent``: beta of ``sqrt(A_dry) ~ (t - t_nuc)^beta`` fitted from
   ``r_cl_axis`` = 2 defect radii to half the contact radius (beta > 1: the dry area
   accelerates, as on the paper's flat substrate and sparse arrays; beta < 1: it decelerates,
@@ -50,8 +52,8 @@ at the paper's h_p = 1 um, in the order they run (the paper's two regimes first)
 nearest at 71 um), so the map's sparse end is 70 um (its first diagonal pillar at 49.5 um)."""
 PRESSURES = (100e3, 145e3, 210e3)
 """Hertz peak pressures p0 (Pa): the paper's 145 kPa and a factor ~1.45 either side."""
-LEVEL = 40
-"""The moment of the anisotropy: ``r_cl_axis = LEVEL h_p``."""
+LEVELS = (20, 40)
+"""The moments of the anisotropy: ``r_cl_axis = level h_p``."""
 END = 4.0
 """End time (s) of a case that has not reached the contact edge: at a = 80 um the 25 um array's
 spot reaches it at 2.3 s (about 9 times sooner than at 250 um)."""
@@ -129,10 +131,12 @@ def metrics(rows, config):
     sub = config.substrate
     a = ref.hertz_contact_radius(config.load.force, config.elastomer.radius, config.elastomer.contact_modulus)
     p0 = ref.hertz_peak_pressure(a, config.elastomer.radius, config.elastomer.contact_modulus)
-    ratio, joined = shape_at(rows, LEVEL * sub.pillar_height)
-    out = {"anisotropy_40": ratio, "merged_40": int(joined),
-           "growth_exponent": growth_exponent(rows, config.defect.radius, a),
-           "t_nuc": nucleation_time(rows), "contact_radius": a, "p0": p0}
+    out = {}
+    for level in LEVELS:
+        ratio, joined = shape_at(rows, level * sub.pillar_height)
+        out.update({f"anisotropy_{level}": ratio, f"merged_{level}": int(joined)})
+    out.update(growth_exponent=growth_exponent(rows, config.defect.radius, a), t_nuc=nucleation_time(rows),
+               contact_radius=a, p0=p0)
     if math.isfinite(sub.period):
         cf = _critical_forces(sub.period, sub.pillar_radius, sub.pillar_height, config.elastomer.young,
                               config.elastomer.poisson, sub.edge_width)
@@ -143,7 +147,8 @@ def metrics(rows, config):
     return out
 
 
-COLUMNS = ("case", "pressure", "period", "status", "t_nuc", "t_edge", "anisotropy_40", "merged_40", "growth_exponent",
+COLUMNS = ("case", "pressure", "period", "status", "t_nuc", "t_edge", "anisotropy_20", "merged_20", "anisotropy_40",
+           "merged_40", "growth_exponent",
            "F_p", "F1", "F2", "F_p_over_F1", "F_p_over_F2", "contact_radius", "p0", "steps", "wall_time", "message")
 
 
@@ -252,38 +257,52 @@ def read(path):
 
 
 def figure(rows, path):
-    """The map as a figure: (a) the anisotropy at r_cl_axis = 40 h_p and (b) the growth exponent
-    of sqrt(A_dry) against d_p / h_p, one line per contact pressure; (c) the anisotropy against
-    F_p / F2, where the pressures collapse onto one curve if the force per pillar against the
-    cell's critical force decides the shape. Returns ``[path]``."""
+    """The map as a figure: (a, b) the anisotropy at r_cl_axis = 20 and 40 h_p and (c) the
+    growth exponent of sqrt(A_dry) against d_p / h_p, one line per contact pressure (open
+    markers: the level was passed by joining dry film outside the spot); (d) the anisotropy at
+    40 h_p against F_p / F2, where the pressures fall on one curve if the force per pillar
+    against the cell's critical force decides the shape. Returns ``[path]``."""
     from .plots import _save, new_figure
 
-    fig = new_figure(13.0, 3.8)
-    axes = [fig.add_subplot(1, 3, k + 1) for k in range(3)]
-    for p in sorted({r["pressure"] for r in rows}):
+    def value(r, key):
+        return np.nan if r.get(key) is None else r[key]
+
+    fig = new_figure(15.0, 3.8)
+    axes = [fig.add_subplot(1, 4, k + 1) for k in range(4)]
+    for i, p in enumerate(sorted({r["pressure"] for r in rows})):
         mine = sorted((r for r in rows if r["pressure"] == p), key=lambda r: r["period"])
-        label = f"p0 = {p / 1e3:.0f} kPa"
-        d = [r["period"] / 1e-6 for r in mine]
-        for ax, key in zip(axes[:2], ("anisotropy_40", "growth_exponent")):
-            y = [np.nan if r.get(key) is None else r[key] for r in mine]
-            ax.plot(d, y, "o-", label=label)
-        x = [np.nan if r.get("F_p_over_F2") is None else r["F_p_over_F2"] for r in mine]
-        y = [np.nan if r.get("anisotropy_40") is None else r["anisotropy_40"] for r in mine]
-        axes[2].plot(x, y, "o", label=label)
-    axes[0].axhline(math.sqrt(2), color="grey", lw=0.8, ls="--")
+        colour = f"C{i}"
+        d = np.array([r["period"] / 1e-6 for r in mine])
+        for ax, level in zip(axes[:2], LEVELS):
+            y = np.array([value(r, f"anisotropy_{level}") for r in mine])
+            joined = np.array([bool(r.get(f"merged_{level}")) for r in mine])
+            ax.plot(d, y, "-", color=colour, label=f"p0 = {p / 1e3:.0f} kPa")
+            ax.plot(d[~joined], y[~joined], "o", color=colour)
+            ax.plot(d[joined], y[joined], "o", mfc="none", color=colour)
+        axes[2].plot(d, [value(r, "growth_exponent") for r in mine], "o-", color=colour)
+        x = np.array([value(r, "F_p_over_F2") for r in mine])
+        y = np.array([value(r, f"anisotropy_{LEVELS[-1]}") for r in mine])
+        joined = np.array([bool(r.get(f"merged_{LEVELS[-1]}")) for r in mine])
+        axes[3].plot(x[~joined], y[~joined], "o", color=colour)
+        axes[3].plot(x[joined], y[joined], "o", mfc="none", color=colour)
+    for ax, level in zip(axes[:2], LEVELS):
+        ax.axhline(math.sqrt(2), color="grey", lw=0.8, ls="--")
+        ax.set_ylabel(f"r_cl_axis / r_cl_diagonal at r_cl_axis = {level} h_p")
     axes[0].text(0.02, math.sqrt(2), " diamond", va="bottom", fontsize=8, transform=axes[0].get_yaxis_transform())
-    axes[1].axhline(1.0, color="grey", lw=0.8, ls="--")
-    axes[2].axvline(1.0, color="grey", lw=0.8, ls="--")
-    axes[2].axhline(math.sqrt(2), color="grey", lw=0.8, ls="--")
-    axes[0].set_ylabel(f"r_cl_axis / r_cl_diagonal at r_cl_axis = {LEVEL} h_p")
-    axes[1].set_ylabel("beta: sqrt(A_dry) ~ (t - t_nuc)^beta")
-    axes[2].set_ylabel(f"anisotropy at {LEVEL} h_p")
-    for ax in axes[:2]:
+    axes[2].axhline(1.0, color="grey", lw=0.8, ls="--")
+    axes[2].set_ylabel("beta: sqrt(A_dry) ~ (t - t_nuc)^beta")
+    axes[3].axvline(1.0, color="grey", lw=0.8, ls="--")
+    axes[3].axhline(math.sqrt(2), color="grey", lw=0.8, ls="--")
+    axes[3].set_ylabel(f"anisotropy at {LEVELS[-1]} h_p")
+    axes[3].set_xlabel("F_p / F2")
+    ticks = sorted({round(r["period"] / 1e-6) for r in rows})
+    for ax in axes:
         ax.set_xscale("log")
+    for ax in axes[:3]:
         ax.set_xlabel("d_p / h_p")
-    axes[2].set_xscale("log")
-    axes[2].set_xlabel("F_p / F2 (force per pillar over the cells' merging force)")
-    for ax, tag in zip(axes, "abc"):
+        ax.set_xticks(ticks, [str(t) for t in ticks])
+        ax.minorticks_off()
+    for ax, tag in zip(axes, "abcd"):
         ax.set_title(f"({tag})", loc="left", fontsize=9)
     axes[0].legend(fontsize=8)
     return _save(fig, path)
