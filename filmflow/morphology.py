@@ -147,7 +147,7 @@ def metrics(rows, config):
     return out
 
 
-COLUMNS = ("case", "pressure", "period", "status", "t_nuc", "t_edge", "anisotropy_20", "merged_20", "anisotropy_40",
+COLUMNS = ("case", "pressure", "period", "pillar_height", "status", "t_nuc", "t_edge", "anisotropy_20", "merged_20", "anisotropy_40",
            "merged_40", "growth_exponent",
            "F_p", "F1", "F2", "F_p_over_F1", "F_p_over_F2", "contact_radius", "p0", "steps", "wall_time", "message")
 
@@ -197,7 +197,8 @@ def case_row(record_dir, name):
     a = ref.hertz_contact_radius(config.load.force, config.elastomer.radius, config.elastomer.contact_modulus)
     row = {"case": name, "pressure": ref.hertz_peak_pressure(a, config.elastomer.radius,
                                                              config.elastomer.contact_modulus),
-           "period": config.substrate.period, "status": summary.get("status"), "t_edge": summary.get("t_edge"),
+           "period": config.substrate.period, "pillar_height": config.substrate.pillar_height,
+           "status": summary.get("status"), "t_edge": summary.get("t_edge"),
            "steps": summary.get("steps"), "wall_time": summary.get("wall_time_total") or summary.get("wall_time"),
            "message": summary.get("message", "")}
     row.update(metrics(rows, config))
@@ -272,7 +273,7 @@ def figure(rows, path):
     for i, p in enumerate(sorted({r["pressure"] for r in rows})):
         mine = sorted((r for r in rows if r["pressure"] == p), key=lambda r: r["period"])
         colour = f"C{i}"
-        d = np.array([r["period"] / 1e-6 for r in mine])
+        d = np.array([r["period"] / r["pillar_height"] for r in mine])
         for ax, level in zip(axes[:2], LEVELS):
             y = np.array([value(r, f"anisotropy_{level}") for r in mine])
             joined = np.array([bool(r.get(f"merged_{level}")) for r in mine])
@@ -295,7 +296,7 @@ def figure(rows, path):
     axes[3].axhline(math.sqrt(2), color="grey", lw=0.8, ls="--")
     axes[3].set_ylabel(f"anisotropy at {LEVELS[-1]} h_p")
     axes[3].set_xlabel("F_p / F2")
-    ticks = sorted({round(r["period"] / 1e-6) for r in rows})
+    ticks = sorted({round(r["period"] / r["pillar_height"]) for r in rows})
     for ax in axes:
         ax.set_xscale("log")
     for ax in axes[:3]:
