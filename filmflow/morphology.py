@@ -174,11 +174,14 @@ def record_case(run_dir, record_dir, name):
         return []
     record_dir.mkdir(parents=True, exist_ok=True)
     paths = [record_dir / f"{name}.{ext}" for ext in ("csv", "toml", "json")]
-    write_table(_rows(read_diagnostics(run_dir)), paths[0])
+    rows = _rows(read_diagnostics(run_dir))
+    write_table(rows, paths[0])
     shutil.copyfile(run_dir / "config.toml", paths[1])
     summary = _summary(run_dir)
     keep = {k: summary.get(k) for k in ("status", "message", "steps", "rejected", "iterations", "wall_time",
                                         "wall_time_total", "final_time", "t_nuc", "t_edge", "filmflow_version")}
+    if keep["final_time"] is None:  # a run still going or killed: what its rows reached
+        keep.update(final_time=rows[-1]["time"], steps=len(rows) - 1)
     paths[2].write_text(json.dumps(keep, indent=1) + "\n")
     return paths
 
