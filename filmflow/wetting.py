@@ -108,7 +108,7 @@ PACKET_WIDTH = 0.4
 deviation ``PACKET_WIDTH / k`` about a mode of wavenumber k. Chosen against the exact largest
 eigenvalue of the linearised film equation across a Gaussian band of Pi' (0.3-5 um wide,
 peak Pi' 0.3-3e12 Pa/m; docs/numerics.md section 5.2): at 0.4 the estimate lies between 1.05
-and 2.92 times the exact rate on every band whose rate is not negligible; at 0.5 it fell below
+and 2.91 times the exact rate on every band whose rate is not negligible; at 0.5 it fell below
 the exact rate on the narrow bands, at 0.3 it reached 8 times it."""
 
 
@@ -120,11 +120,14 @@ def packet_growth_rate(dpi, mobility, contact_modulus, dx, ratio=1.25, width=PAC
         sigma = max over k, x of  k^2 [G_l * (M Pi')](x) - (E* k^3 / 2) [G_l * M](x),   l = width / k
 
     the dispersion relation of :func:`fastest_growth_rate` averaged over a Gaussian envelope
-    G_l of the packet's own size. A mode needs room: across a contact line's narrow band of
-    large Pi' the cell-local maximum overstates the film's largest growth rate up to a
-    thousandfold, while on a film unstable over many wavelengths this is that maximum
-    (within 5%: the wavenumbers are ``pi/dx`` divided by powers of ``ratio``). The averages
-    are Gaussian filters in the cosine transform (the mirror planes' even extension)."""
+    G_l of the packet's own size: an average of the cells' own rates, so never above their
+    largest. A mode needs room: across a contact line's narrow band of large Pi' the
+    cell-local maximum overstates the film's largest growth rate up to a thousandfold, while on
+    a film unstable over many wavelengths this is that maximum (within 5%: the wavenumbers are
+    ``pi/dx`` divided by powers of ``ratio``). G_l is the discrete heat kernel of variance l^2
+    per axis, ``exp(-l^2 (1 - cos q dx) / dx^2)`` in the cosine transform (the mirror planes'
+    even extension): positive, as a sampled Gaussian cut at the grid's wavenumber is not (its
+    ringing made the average mobility negative beside dry cells)."""
     import scipy.fft
 
     dpi = np.asarray(dpi, dtype=float)
@@ -132,11 +135,12 @@ def packet_growth_rate(dpi, mobility, contact_modulus, dx, ratio=1.25, width=PAC
     n = dpi.shape
     a = scipy.fft.dctn(mobility * dpi, type=2)
     b = scipy.fft.dctn(mobility, type=2)
-    q2 = sum(np.meshgrid(*[(np.pi * np.arange(m) / (m * dx)) ** 2 for m in n], indexing="ij"))
+    # the discrete Laplacian's symbol over dx^2: (1 - cos q dx) / dx^2 -> q^2 / 2
+    symbol = sum(np.meshgrid(*[(1 - np.cos(np.pi * np.arange(m) / m)) / dx**2 for m in n], indexing="ij"))
     bound = float(np.max(mobility * np.maximum(dpi, 0.0)))  # no average exceeds it
     best, k, k_min = 0.0, np.pi / dx, np.pi / (max(n) * dx)
     while k >= k_min and k * k * bound > best:
-        g = np.exp(-q2 * (width / k) ** 2 / 2)
+        g = np.exp(-symbol * (width / k) ** 2)
         rate = k * k * (scipy.fft.idctn(a * g, type=2) - contact_modulus * k / 2 * scipy.fft.idctn(b * g, type=2))
         best = max(best, float(rate.max()))
         k /= ratio

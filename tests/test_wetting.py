@@ -271,3 +271,16 @@ def test_the_packet_growth_rate_bounds_the_exact_rate_of_an_unstable_band(peak, 
     assert exact <= got <= 3 * exact
     if (peak, width) == (1e12, 0.5e-6):
         assert fastest_growth_rate(dpi, mob, es, np.pi / dx).max() > 20 * exact
+
+
+def test_the_packet_growth_rate_never_exceeds_the_cells_own_rates():
+    # an average of the cells' rates: on a film of strong contrast (dry cells at 40 nm beside
+    # 1 um films, M over four decades) it stays below the largest cell-local rate
+    rng = np.random.default_rng(3)
+    pi = DisjoiningPressure(22e-3, 50e-9, 4, 3)
+    es, eta, dx = 1.82e6, 0.2646, 0.625e-6
+    h = np.exp(rng.uniform(np.log(40e-9), np.log(1e-6), (96, 96)))
+    h[rng.random((96, 96)) < 0.3] = 45e-9
+    mob = h**3 / (12 * eta)
+    cells = fastest_growth_rate(pi.derivative(h), mob, es, np.pi / dx).max()
+    assert 0 < packet_growth_rate(pi.derivative(h), mob, es, dx) <= cells
