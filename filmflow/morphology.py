@@ -18,10 +18,10 @@ radius (the sphere's radius and the load are set so that the Hertz contact keeps
   merged region's ratio at the first step past 40 h_p, and ``merged_40`` is 1; the same at
   20 h_p (``anisotropy_20``, ``merged_20``), the paper's first Fig. 5 moment, which a small
   contact's spot reaches before its rim (0.6 a) has dried;
-- ``growth_exponent``: beta of ``sqrt(A_dry) ~ (t - t_nuc)^beta`` fitted from
-  ``r_cl_axis`` = 2 defect radii to half the contact radius (beta > 1: the dry area
-  accelerates, as on the paper's flat substrate and sparse arrays; beta < 1: it decelerates,
-  as on its dense arrays, its Fig. 7b);
+- ``growth_exponent``: beta of ``sqrt(A_dry) ~ (t - t_nuc)^beta`` fitted while the dry
+  area's equivalent radius grows from 2 defect radii to half the contact radius (beta > 1: the
+  dry area accelerates, as on the paper's flat substrate and sparse arrays; beta < 1: it
+  decelerates, as on its dense arrays, its Fig. 7b);
 - ``F_p = p_m d_p^2`` (N, at the mean contact pressure ``p_m = 2 p0 / 3``), ``F1``, ``F2`` (N)
   and ``F_p / F1``, ``F_p / F2``.
 
@@ -92,13 +92,15 @@ def sweep(periods=PERIODS, pressures=PRESSURES, setting="medium"):
 
 
 def growth_exponent(rows, defect_radius, contact_radius):
-    """beta of ``sqrt(A_dry) ~ (t - t_nuc)^beta``, fitted in log-log over the rows with
-    ``2 defect_radius <= r_cl_axis <= contact_radius / 2`` (m); None with fewer than 4 rows."""
+    """beta of ``sqrt(A_dry) ~ (t - t_nuc)^beta``, fitted in log-log over the rows whose dry
+    area's equivalent radius ``sqrt(A_dry / pi)`` lies within ``[2 defect_radius,
+    contact_radius / 2]`` (m): the growth of the dry area, by the spot or by cells drying on
+    their own (a dense array's spot grows by joining them); None with fewer than 4 rows."""
     t_nuc = nucleation_time(rows)
     if t_nuc is None:
         return None
     pts = [(r["time"] - t_nuc, math.sqrt(r["A_dry"])) for r in rows
-           if r["A_dry"] > 0 and 2 * defect_radius <= r["r_cl_axis"] <= contact_radius / 2 and r["time"] > t_nuc]
+           if r["time"] > t_nuc and 2 * defect_radius <= math.sqrt(r["A_dry"] / math.pi) <= contact_radius / 2]
     if len(pts) < 4:
         return None
     tt, s = np.log(np.array(pts)).T
