@@ -37,6 +37,7 @@ import csv
 import functools
 import math
 import pathlib
+import warnings
 
 import numpy as np
 
@@ -140,8 +141,12 @@ def metrics(rows, config):
     out.update(growth_exponent=growth_exponent(rows, config.defect.radius, a), t_nuc=nucleation_time(rows),
                contact_radius=a, p0=p0)
     if math.isfinite(sub.period):
-        cf = _critical_forces(sub.period, sub.pillar_radius, sub.pillar_height, config.elastomer.young,
-                              config.elastomer.poisson, sub.edge_width)
+        try:
+            cf = _critical_forces(sub.period, sub.pillar_radius, sub.pillar_height, config.elastomer.young,
+                                  config.elastomer.poisson, sub.edge_width)
+        except RuntimeError as err:  # a unit-cell solve that does not converge: no forces, said so
+            warnings.warn(f"critical forces of d_p = {sub.period:g} m not found: {err}", stacklevel=2)
+            cf = {"F1": None, "F2": None}
         f_p = 2 * p0 / 3 * sub.period**2
         out.update(F_p=f_p, F1=cf["F1"], F2=cf["F2"],
                    F_p_over_F1=f_p / cf["F1"] if cf["F1"] else None,
