@@ -1,13 +1,13 @@
 """The morphology map: the dry spot's shape and growth over the pillar period and the contact pressure.
 
-The paper classifies its arrays by the force per pillar ``F_p = p0 d_p^2`` against the unit
+The paper classifies its arrays by the force per pillar ``F_p`` against the unit
 cell's critical forces ``F1`` (the elastomer first touches the base plane between pillars) and
 ``F2`` (the base contacts of neighbouring cells merge; :func:`elastic.unitcell.critical_forces`):
 below F1 the elastomer rests on the pillar tops, above F2 every cell's centre is pressed to
 the base plane and drains on its own. It shows the diamond-shaped, fast spot on the sparse
 arrays and the irregular, slow one on the dense arrays at one pressure. This study runs the
 paper's case (the chosen isotherm, the 5 um defect, the pillars of the paper) over pillar periods
-``d_p / h_p`` = 10 ... 100 at three contact pressures around the paper's 145 kPa, at one contact
+``d_p / h_p`` = 10 ... 70 at three contact pressures around the paper's 145 kPa, at one contact
 radius (the sphere's radius and the load are set so that the Hertz contact keeps its radius
 ``a`` and has the peak pressure ``p0``), and reduces each run to
 
@@ -49,8 +49,9 @@ from .paper import case_config
 
 PERIODS = (25e-6, 50e-6, 15e-6, 20e-6, 35e-6, 70e-6, 10e-6)
 """Pillar periods d_p (m) of the map at the ``medium`` contact (a = 80 um): d_p / h_p = 10 ... 70
-at the paper's h_p = 1 um, in the order they run (the paper's two regimes first). At 100 um no pillar lies within 0.6 a of the defect there (the
-nearest at 71 um), so the map's sparse end is 70 um (its first diagonal pillar at 49.5 um)."""
+at the paper's h_p = 1 um, in the order they run (the paper's two regimes first). At 100 um no
+pillar lies within 0.6 a of the defect there (the nearest at 71 um), so the map's sparse end is
+70 um (its first diagonal pillar at 49.5 um)."""
 PRESSURES = (100e3, 145e3, 210e3)
 """Hertz peak pressures p0 (Pa): the paper's 145 kPa and a factor ~1.45 either side."""
 LEVELS = (20, 40)
@@ -154,9 +155,10 @@ def metrics(rows, config):
     return out
 
 
-COLUMNS = ("case", "pressure", "period", "pillar_height", "status", "t_nuc", "t_edge", "anisotropy_20", "merged_20", "anisotropy_40",
-           "merged_40", "growth_exponent",
-           "F_p", "F1", "F2", "F_p_over_F1", "F_p_over_F2", "contact_radius", "p0", "steps", "wall_time", "message")
+COLUMNS = ("case", "pressure", "period", "pillar_height", "status", "t_nuc", "t_edge", "anisotropy_20", "merged_20",
+           "anisotropy_40", "merged_40", "growth_exponent", "F_p", "F1", "F2", "F_p_over_F1", "F_p_over_F2",
+           "contact_radius", "p0", "steps", "wall_time", "message")
+"""The columns of ``morphology.csv`` (SI units; ``merged_*`` 0 or 1)."""
 
 
 def _rows(diagnostics):
