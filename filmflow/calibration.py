@@ -224,20 +224,9 @@ def write(rows, path):
 
 def read(path):
     """The rows of a calibration.csv (numbers as floats, empty cells as None)."""
-    out = []
-    with open(path, newline="") as fh:
-        for row in csv.DictReader(fh):
-            conv = {}
-            for k, v in row.items():
-                if v == "":
-                    conv[k] = None
-                    continue
-                try:
-                    conv[k] = float(v)
-                except ValueError:
-                    conv[k] = v
-            out.append(conv)
-    return out
+    from .sweep import read_table
+
+    return read_table(path)
 
 
 def plot_map(rows, path):

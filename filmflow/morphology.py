@@ -33,7 +33,6 @@ sittings; :func:`figure` draws it. ``python -m filmflow.morphology --out DIR`` i
 """
 
 import argparse
-import csv
 import functools
 import math
 import pathlib
@@ -140,7 +139,7 @@ def metrics(rows, config):
         ratio, joined = shape_at(rows, level * sub.pillar_height)
         out.update({f"anisotropy_{level}": ratio, f"merged_{level}": int(joined)})
     out.update(growth_exponent=growth_exponent(rows, config.defect.radius, a), t_nuc=nucleation_time(rows),
-               contact_radius=a, p0=p0)
+               contact_radius=a, pressure=p0)
     if math.isfinite(sub.period):
         try:
             cf = _critical_forces(sub.period, sub.pillar_radius, sub.pillar_height, config.elastomer.young,
@@ -157,8 +156,9 @@ def metrics(rows, config):
 
 COLUMNS = ("case", "pressure", "period", "pillar_height", "status", "t_nuc", "t_edge", "anisotropy_20", "merged_20",
            "anisotropy_40", "merged_40", "growth_exponent", "F_p", "F1", "F2", "F_p_over_F1", "F_p_over_F2",
-           "contact_radius", "p0", "steps", "wall_time", "message")
-"""The columns of ``morphology.csv`` (SI units; ``merged_*`` 0 or 1)."""
+           "contact_radius", "steps", "wall_time", "message")
+"""The columns of ``morphology.csv`` (SI units; ``pressure`` the Hertz peak pressure p0 of the
+case's load and sphere; ``merged_*`` 0 or 1)."""
 
 
 def _rows(diagnostics):
@@ -205,11 +205,8 @@ def case_row(record_dir, name):
     record_dir = pathlib.Path(record_dir)
     config = Config.from_toml(record_dir / f"{name}.toml")
     summary = json.loads((record_dir / f"{name}.json").read_text())
-    rows = [{k: float(v) for k, v in r.items()} for r in read(record_dir / f"{name}.csv")]
-    a = ref.hertz_contact_radius(config.load.force, config.elastomer.radius, config.elastomer.contact_modulus)
-    row = {"case": name, "pressure": ref.hertz_peak_pressure(a, config.elastomer.radius,
-                                                             config.elastomer.contact_modulus),
-           "period": config.substrate.period, "pillar_height": config.substrate.pillar_height,
+    rows = read(record_dir / f"{name}.csv")
+    row = {"case": name, "period": config.substrate.period, "pillar_height": config.substrate.pillar_height,
            "status": summary.get("status"), "t_edge": summary.get("t_edge"),
            "steps": summary.get("steps"), "wall_time": summary.get("wall_time_total") or summary.get("wall_time"),
            "message": summary.get("message", "")}
@@ -256,17 +253,10 @@ def _summary(run_dir):
 
 
 def read(path):
-    """The rows of a morphology.csv (numbers as floats, empty cells as None)."""
-    def value(v):
-        if v == "":
-            return None
-        try:
-            return float(v)
-        except ValueError:
-            return v
+    """The rows of a morphology.csv or a case record's CSV (numbers as floats, empty cells as None)."""
+    from .sweep import read_table
 
-    with open(path, newline="") as fh:
-        return [{k: value(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+    return read_table(path)
 
 
 def figure(rows, path):

@@ -218,6 +218,21 @@ def write_table(rows, path):
     tmp.replace(path)
 
 
+def read_table(path):
+    """The rows of a CSV written by :func:`write_table`: numbers as floats, empty cells as None,
+    other text as it is."""
+    def value(v):
+        if v == "":
+            return None
+        try:
+            return float(v)
+        except ValueError:
+            return v
+
+    with open(path, newline="") as fh:
+        return [{k: value(v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
 def table_dataset(sweep, rows):
     """The summary rows as an xarray Dataset: dimensions the swept keys (product mode) or
     ``case`` with the keys as coordinates (zip mode); numbers as float (NaN for none)."""
