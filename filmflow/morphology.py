@@ -263,41 +263,47 @@ def figure(rows, path):
     """The map as a figure: (a, b) the anisotropy at r_cl_axis = 20 and 40 h_p and (c) the
     growth exponent of sqrt(A_dry) against d_p / h_p, one line per contact pressure (open
     markers: the level was passed by joining dry film outside the spot); (d) the anisotropy at
-    40 h_p against F_p / F2, where the pressures fall on one curve if the force per pillar
-    against the cell's critical force decides the shape. Returns ``[path]``."""
+    20 h_p and (e) the growth exponent against F_p / F2, where the pressures fall on one curve
+    if the force per pillar against the cell's critical force decides the quantity. Returns
+    ``[path]``."""
     from .plots import _save, new_figure
 
     def value(r, key):
         return np.nan if r.get(key) is None else r[key]
 
-    fig = new_figure(15.0, 3.8)
-    axes = [fig.add_subplot(1, 4, k + 1) for k in range(4)]
+    def points(ax, x, y, joined, colour, label=None):
+        ax.plot(x, y, "o-", color=colour, label=label)
+        ax.plot(x[joined], y[joined], "o", mfc="white", color=colour)
+
+    fig = new_figure(18.0, 3.8)
+    axes = [fig.add_subplot(1, 5, k + 1) for k in range(5)]
     for i, p in enumerate(sorted({r["pressure"] for r in rows})):
         mine = sorted((r for r in rows if r["pressure"] == p), key=lambda r: r["period"])
-        colour = f"C{i}"
+        colour, label = f"C{i}", f"p0 = {p / 1e3:.0f} kPa"
         d = np.array([r["period"] / r["pillar_height"] for r in mine])
+        f = np.array([value(r, "F_p_over_F2") for r in mine])
+        beta = np.array([value(r, "growth_exponent") for r in mine])
         for ax, level in zip(axes[:2], LEVELS):
             y = np.array([value(r, f"anisotropy_{level}") for r in mine])
             joined = np.array([bool(r.get(f"merged_{level}")) for r in mine])
-            ax.plot(d, y, "-", color=colour, label=f"p0 = {p / 1e3:.0f} kPa")
-            ax.plot(d[~joined], y[~joined], "o", color=colour)
-            ax.plot(d[joined], y[joined], "o", mfc="none", color=colour)
-        axes[2].plot(d, [value(r, "growth_exponent") for r in mine], "o-", color=colour)
-        x = np.array([value(r, "F_p_over_F2") for r in mine])
-        y = np.array([value(r, f"anisotropy_{LEVELS[-1]}") for r in mine])
-        joined = np.array([bool(r.get(f"merged_{LEVELS[-1]}")) for r in mine])
-        axes[3].plot(x[~joined], y[~joined], "o", color=colour)
-        axes[3].plot(x[joined], y[joined], "o", mfc="none", color=colour)
+            points(ax, d, y, joined, colour, label=label)
+            if level == LEVELS[0]:
+                points(axes[3], f, y, joined, colour)
+        none = np.zeros(len(mine), bool)
+        points(axes[2], d, beta, none, colour, label=label)
+        points(axes[4], f, beta, none, colour)
     for ax, level in zip(axes[:2], LEVELS):
         ax.axhline(math.sqrt(2), color="grey", lw=0.8, ls="--")
         ax.set_ylabel(f"r_cl_axis / r_cl_diagonal at r_cl_axis = {level} h_p")
     axes[0].text(0.02, math.sqrt(2), " diamond", va="bottom", fontsize=8, transform=axes[0].get_yaxis_transform())
-    axes[2].axhline(1.0, color="grey", lw=0.8, ls="--")
-    axes[2].set_ylabel("beta: sqrt(A_dry) ~ (t - t_nuc)^beta")
-    axes[3].axvline(1.0, color="grey", lw=0.8, ls="--")
     axes[3].axhline(math.sqrt(2), color="grey", lw=0.8, ls="--")
-    axes[3].set_ylabel(f"anisotropy at {LEVELS[-1]} h_p")
-    axes[3].set_xlabel("F_p / F2")
+    axes[3].set_ylabel(f"anisotropy at {LEVELS[0]} h_p")
+    for ax in axes[2::2]:
+        ax.axhline(1.0, color="grey", lw=0.8, ls="--")
+        ax.set_ylabel("beta: sqrt(A_dry) ~ (t - t_nuc)^beta")
+    for ax in axes[3:]:
+        ax.axvline(1.0, color="grey", lw=0.8, ls="--")
+        ax.set_xlabel("F_p / F2")
     ticks = sorted({round(r["period"] / r["pillar_height"]) for r in rows})
     for ax in axes:
         ax.set_xscale("log")
@@ -305,7 +311,7 @@ def figure(rows, path):
         ax.set_xlabel("d_p / h_p")
         ax.set_xticks(ticks, [str(t) for t in ticks])
         ax.minorticks_off()
-    for ax, tag in zip(axes, "abcd"):
+    for ax, tag in zip(axes, "abcde"):
         ax.set_title(f"({tag})", loc="left", fontsize=9)
     axes[0].legend(fontsize=8)
     return _save(fig, path)

@@ -94,3 +94,7 @@ def test_the_map_is_rebuilt_from_committed_records(tmp_path):
     assert 0 < row["F1"] < row["F2"]
     assert (tmp_path / "morphology.csv").exists()
     assert morphology.read(tmp_path / "morphology.csv")[0]["case"] == "dp025_p210"
+    # the figure draws every pressure's row, a missing quantity (None) left out, not an error
+    missing = dict(row, pressure=145e3, growth_exponent=None, anisotropy_20=None, F_p_over_F2=None)
+    (path,) = morphology.figure([row, missing], tmp_path / "morphology.png")
+    assert path.stat().st_size > 0
