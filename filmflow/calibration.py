@@ -27,7 +27,6 @@ and writes ``calibration.csv``; ``python -m filmflow.calibration --out DIR`` is 
 """
 
 import argparse
-import csv
 import math
 import pathlib
 
@@ -214,12 +213,11 @@ def _line(row):
 
 
 def write(rows, path):
-    """Rows as CSV (None as an empty cell)."""
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=COLUMNS, extrasaction="ignore")
-        w.writeheader()
-        for row in rows:
-            w.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in COLUMNS})
+    """Rows as CSV in the order of :data:`COLUMNS` (None as an empty cell;
+    :func:`filmflow.sweep.write_table`)."""
+    from .sweep import write_table
+
+    write_table([{k: row.get(k) for k in COLUMNS} for row in rows], path)
 
 
 def read(path):

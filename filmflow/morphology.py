@@ -271,9 +271,10 @@ def figure(rows, path):
     def value(r, key):
         return np.nan if r.get(key) is None else r[key]
 
-    def points(ax, x, y, joined, colour, label=None):
+    def points(ax, x, y, colour, joined=None, label=None):
         ax.plot(x, y, "o-", color=colour, label=label)
-        ax.plot(x[joined], y[joined], "o", mfc="white", color=colour)
+        if joined is not None:
+            ax.plot(x[joined], y[joined], "o", mfc="white", color=colour)
 
     fig = new_figure(18.0, 3.8)
     axes = [fig.add_subplot(1, 5, k + 1) for k in range(5)]
@@ -286,12 +287,11 @@ def figure(rows, path):
         for ax, level in zip(axes[:2], LEVELS):
             y = np.array([value(r, f"anisotropy_{level}") for r in mine])
             joined = np.array([bool(r.get(f"merged_{level}")) for r in mine])
-            points(ax, d, y, joined, colour, label=label)
+            points(ax, d, y, colour, joined, label=label)
             if level == LEVELS[0]:
-                points(axes[3], f, y, joined, colour)
-        none = np.zeros(len(mine), bool)
-        points(axes[2], d, beta, none, colour, label=label)
-        points(axes[4], f, beta, none, colour)
+                points(axes[3], f, y, colour, joined)
+        points(axes[2], d, beta, colour, label=label)
+        points(axes[4], f, beta, colour)
     for ax, level in zip(axes[:2], LEVELS):
         ax.axhline(math.sqrt(2), color="grey", lw=0.8, ls="--")
         ax.set_ylabel(f"r_cl_axis / r_cl_diagonal at r_cl_axis = {level} h_p")
