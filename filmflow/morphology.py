@@ -232,17 +232,26 @@ def study(out_dir, record_dir=None, periods=PERIODS, pressures=PRESSURES, settin
     (completed cases reused, killed ones resumed), record each case into ``record_dir``
     (default ``out_dir/records``; :func:`record_case`) and write its ``morphology.csv``
     (:func:`table`); return the rows."""
+    return table(run_recorded(sweep(periods, pressures, setting), out_dir, record_dir, workers, log))
+
+
+def run_recorded(sw, out_dir, record_dir=None, workers=2, log=print, fields=False):
+    """Run the sweep ``sw`` under ``out_dir`` and record each case, finished or not, into
+    ``record_dir`` (default ``out_dir/records``; :func:`record_case`; with ``fields`` also its
+    reduced fields at the :data:`LEVELS` in ``<name>_fields``, :func:`filmflow.records.reduce_run`);
+    return ``record_dir``."""
+    from .records import reduce_run
     from .sweep import run_sweep
 
-    sw = sweep(periods, pressures, setting)
     out_dir = pathlib.Path(out_dir)
     record_dir = out_dir / "records" if record_dir is None else pathlib.Path(record_dir)
     try:
         run_sweep(sw, out_dir, workers=workers, log=log)
     finally:  # a stopped sweep keeps what its cases reached
         for c in sw.cases:
-            record_case(out_dir / c.name, record_dir, c.name)
-    return table(record_dir)
+            if record_case(out_dir / c.name, record_dir, c.name) and fields:
+                reduce_run(out_dir / c.name, record_dir / f"{c.name}_fields", levels=LEVELS)
+    return record_dir
 
 
 def _summary(run_dir):
@@ -317,14 +326,19 @@ def figure(rows, path):
     return _save(fig, path)
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m filmflow.morphology",
-                                     description="Map the dry spot's shape and growth over the pillar period and "
-                                                 "the contact pressure at a = 80 um.")
-    parser.add_argument("--out", required=True, help="folder of the case runs, morphology.csv and morphology.png")
-    parser.add_argument("--records", help="folder of the per-case records and morphology.csv (default OUT/records)")
+def study_parser(prog, description, table_name):
+    """The command line of a study over recorded cases: ``--out``, ``--records``, ``--workers``."""
+    parser = argparse.ArgumentParser(prog=prog, description=description)
+    parser.add_argument("--out", required=True, help="folder of the case runs")
+    parser.add_argument("--records", help=f"folder of the per-case records, {table_name}.csv and {table_name}.png "
+                                          "(default OUT/records)")
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    args = study_parser("python -m filmflow.morphology", "Map the dry spot's shape and growth over the pillar "
+                        "period and the contact pressure at a = 80 um.", "morphology").parse_args(argv)
     rows = study(args.out, args.records, workers=args.workers)
     figure(rows, pathlib.Path(args.records or pathlib.Path(args.out) / "records") / "morphology.png")
     return 0

@@ -98,3 +98,24 @@ def test_the_map_is_rebuilt_from_committed_records(tmp_path):
     missing = dict(row, pressure=145e3, growth_exponent=None, anisotropy_20=None, F_p_over_F2=None)
     (path,) = morphology.figure([row, missing], tmp_path / "morphology.png")
     assert path.stat().st_size > 0
+
+
+def test_a_recorded_sweep_keeps_each_case_rows_configuration_and_fields(tmp_path):
+    # the real model on a local cluster of one worker: a study's record of a case is its every
+    # accepted step and its configuration, and (with fields) a reduced record that reads as a run
+    from test_run_api import TINY
+
+    from filmflow.config import Config
+    from filmflow.io import open_run
+    from filmflow.sweep import Case, Sweep
+
+    cfg = TINY.updated({"time": {"end": 4e-4, "dt_min": 1e-4}, "output": {"every": 1}})
+    sw = Sweep((Case("tiny", {}, cfg),), (), "zip", {})
+    records = morphology.run_recorded(sw, tmp_path / "out", workers=1, log=lambda line: None, fields=True)
+    assert records == tmp_path / "out" / "records"
+    run = open_run(tmp_path / "out" / "tiny")
+    rows = morphology.read(records / "tiny.csv")
+    assert [r["time"] for r in rows] == pytest.approx(list(run["time"].values), rel=1e-12)
+    assert Config.from_toml(records / "tiny.toml") == Config.from_toml(tmp_path / "out" / "tiny" / "config.toml")
+    reduced = open_run(records / "tiny_fields")
+    assert reduced.sizes["time"] == run.sizes["time"] and "h" in reduced
