@@ -143,6 +143,33 @@ def spot_extents(x, y, spot):
     return np.array(out)
 
 
+def extents_at(run_dir, radius):
+    """``(time, extents)`` at the first field snapshot of the run (or record) in ``run_dir``
+    with ``r_cl_axis >= radius`` (m): :func:`spot_extents` of its dry spot (the dry base plane
+    connected to the origin, :func:`filmflow.diagnostics.spot_mask`, with the pillar tops it
+    surrounds filled in, so that a ray does not stop at a pillar inside the spot); None if no
+    snapshot reached ``radius``."""
+    from types import SimpleNamespace
+
+    import scipy.ndimage
+
+    from .config import Config
+    from .diagnostics import dry_threshold, spot_mask
+    from .io import open_run, snapshots
+
+    config = Config.from_toml(pathlib.Path(run_dir) / "config.toml")
+    snaps = snapshots(open_run(run_dir, full_plane=True))
+    hits = np.flatnonzero(snaps["r_cl_axis"].values >= radius)
+    if not hits.size:
+        return None
+    frame = snaps.isel(time=hits[0])
+    x, y = frame["x"].values, frame["y"].values
+    h = frame["h"].transpose("x", "y").values
+    topography = frame["topography"].transpose("x", "y").values
+    spot = spot_mask(SimpleNamespace(x=x, y=y), h, topography, dry_threshold(config))
+    return float(frame["time"]), spot_extents(x, y, scipy.ndimage.binary_fill_holes(spot))
+
+
 def figure(rows, path):
     """(a) t_edge, (b) the anisotropy at 20 h_p and (c) the growth exponent against the jitter
     amplitude, one colour per period (every seed a marker; amplitude 0 the perfect array).

@@ -94,3 +94,18 @@ def test_the_table_joins_the_jittered_records_and_the_perfect_array(tmp_path):
     assert (rec / "imperfect.csv").exists()
     (path,) = imperfect.figure(rows, tmp_path / "imperfect.png")
     assert path.stat().st_size > 0
+
+
+def test_the_perfect_array_full_plane_spot_has_the_square_symmetry_the_jittered_one_breaks():
+    # committed records of the 80 um case on the 25 um array, both solved on the full plane:
+    # the perfect array's spot reaches equally far along the four half-axes and the four
+    # half-diagonals; the array with pillars moved by up to 2 um does not
+    import pathlib
+
+    records = pathlib.Path(__file__).parents[1] / "docs" / "records" / "medium"
+    cell = 2 * 0.625e-6  # the records' coarsened cell
+    _, ext = imperfect.extents_at(records / "dp025_rows4_plane", 40e-6)
+    assert np.ptp(ext[0::2]) <= cell and np.ptp(ext[1::2]) <= cell
+    assert ext[0] >= 40e-6
+    _, ext = imperfect.extents_at(records / "dp025_rows4_plane_jitter2um", 40e-6)
+    assert np.ptp(ext[0::2]) > 10 * cell
