@@ -79,9 +79,13 @@ def sweep(periods=PERIODS, amplitudes=AMPLITUDES, seeds=SEEDS, pressure=PRESSURE
 
 
 COLUMNS = ("case", "period", "amplitude", "seed", "pressure", "status", "t_nuc", "t_edge", "anisotropy_20",
-           "merged_20", "anisotropy_40", "merged_40", "growth_exponent", "steps", "wall_time", "message")
+           "merged_20", "anisotropy_40", "merged_40", "rays_anisotropy_20", "rays_spread_20", "rays_anisotropy_40",
+           "rays_spread_40", "growth_exponent", "steps", "wall_time", "message")
 """The columns of ``imperfect.csv`` (SI units; amplitude a fraction; the perfect array's rows
-have amplitude 0 and seed 0)."""
+have amplitude 0 and seed 0). ``rays_*`` from the record's fields (:func:`extents_at`, at the
+first snapshot past the level, every :data:`OUTPUT_EVERY` steps): ``rays_anisotropy`` the mean
+extent along the four half-axes over that along the four half-diagonals, ``rays_spread``
+``(max - min) / mean`` of the four half-axes' extents (0 on a perfect array)."""
 
 
 def case_row(record_dir, name):
@@ -93,6 +97,13 @@ def case_row(record_dir, name):
     sub = Config.from_toml(record_dir / f"{name}.toml").substrate
     row = morphology.case_row(record_dir, name)
     row.update(amplitude=sub.jitter_position / sub.period, seed=sub.seed if sub.jittered else 0)
+    fields = record_dir / f"{name}_fields"
+    for level in morphology.LEVELS:
+        found = extents_at(fields, level * sub.pillar_height) if fields.exists() else None
+        if found is not None:
+            axes, diagonals = found[1][0::2], found[1][1::2]
+            row[f"rays_anisotropy_{level}"] = float(axes.mean() / diagonals.mean())
+            row[f"rays_spread_{level}"] = float(np.ptp(axes) / axes.mean())
     return {k: row.get(k) for k in COLUMNS}
 
 
@@ -171,27 +182,29 @@ def extents_at(run_dir, radius):
 
 
 def figure(rows, path):
-    """(a) t_edge, (b) the anisotropy at 20 h_p and (c) the growth exponent against the jitter
-    amplitude, one colour per period (every seed a marker; amplitude 0 the perfect array).
-    Returns ``[path]``."""
+    """(a) t_edge, (b) the anisotropy at 20 h_p (along +x and the +x = +y diagonal), (c) the
+    spread of the spot's reach over the four half-axes at 20 h_p (``rays_spread_20``) and (d)
+    the growth exponent against the jitter amplitude, one colour per period, every seed a
+    marker (amplitude 0: the perfect array, from the quarter). Returns ``[path]``."""
     from .plots import _save, new_figure
 
-    fig = new_figure(12.0, 3.6)
-    axes = [fig.add_subplot(1, 3, k + 1) for k in range(3)]
-    keys = ("t_edge", "anisotropy_20", "growth_exponent")
-    labels = ("t_edge (s)", "r_cl_axis / r_cl_diagonal at 20 h_p", "beta: sqrt(A_dry) ~ (t - t_nuc)^beta")
+    keys = ("t_edge", "anisotropy_20", "rays_spread_20", "growth_exponent")
+    labels = ("t_edge (s)", "r_cl_axis / r_cl_diagonal at 20 h_p", "(max - min) / mean of the half-axes' reach at 20 h_p",
+              "beta: sqrt(A_dry) ~ (t - t_nuc)^beta")
+    fig = new_figure(15.0, 3.6)
+    axes = [fig.add_subplot(1, len(keys), k + 1) for k in range(len(keys))]
     for i, d in enumerate(sorted({r["period"] for r in rows})):
         mine = [r for r in rows if r["period"] == d]
         for ax, key in zip(axes, keys):
             pts = np.array([(r["amplitude"], r[key]) for r in mine if r.get(key) is not None]).reshape(-1, 2)
             ax.plot(pts[:, 0] * 100, pts[:, 1], "o", color=f"C{i}", alpha=0.8,
                     label=f"d_p = {d * 1e6:.0f} um" if key == keys[0] else None)
-    for ax, label, tag in zip(axes, labels, "abc"):
+    for ax, label, tag in zip(axes, labels, "abcd"):
         ax.set_xlabel("jitter amplitude (% of d_p, r_p, h_p)")
-        ax.set_ylabel(label)
+        ax.set_ylabel(label, fontsize=8)
         ax.set_title(f"({tag})", loc="left", fontsize=9)
     axes[1].axhline(math.sqrt(2), color="grey", lw=0.8, ls="--")
-    axes[2].axhline(1.0, color="grey", lw=0.8, ls="--")
+    axes[3].axhline(1.0, color="grey", lw=0.8, ls="--")
     axes[0].legend(fontsize=8)
     return _save(fig, path)
 

@@ -109,3 +109,19 @@ def test_the_perfect_array_full_plane_spot_has_the_square_symmetry_the_jittered_
     assert ext[0] >= 40e-6
     _, ext = imperfect.extents_at(records / "dp025_rows4_plane_jitter2um", 40e-6)
     assert np.ptp(ext[0::2]) > 10 * cell
+
+
+def test_a_recorded_case_row_reads_the_spread_of_the_spot_from_its_fields(tmp_path):
+    import pathlib
+    import shutil
+
+    records = pathlib.Path(__file__).parents[1] / "docs" / "records" / "medium"
+    spread = {}
+    for name in ("dp025_rows4_plane", "dp025_rows4_plane_jitter2um"):
+        morphology.record_case(records / name, tmp_path, name)
+        shutil.copytree(records / name, tmp_path / f"{name}_fields")
+        row = imperfect.case_row(tmp_path, name)
+        spread[name] = row["rays_spread_40"]
+        assert row["rays_anisotropy_40"] > 0
+    assert spread["dp025_rows4_plane"] < 0.05 < 0.5 < spread["dp025_rows4_plane_jitter2um"]
+    assert imperfect.case_row(tmp_path, "dp025_rows4_plane_jitter2um")["amplitude"] == pytest.approx(0.08)
