@@ -78,11 +78,12 @@ def sweep(periods=PERIODS, amplitudes=AMPLITUDES, seeds=SEEDS, pressure=PRESSURE
                  {"amplitude": list(amplitudes), "seed": list(seeds), "substrate.period": list(periods)})
 
 
-COLUMNS = ("case", "period", "amplitude", "seed", "pressure", "status", "t_nuc", "t_edge", "anisotropy_20",
+COLUMNS = ("case", "period", "amplitude", "seed", "pressure", "status", "t_nuc", "t_spot", "t_edge", "anisotropy_20",
            "merged_20", "anisotropy_40", "merged_40", "rays_anisotropy_20", "rays_spread_20", "rays_anisotropy_40",
            "rays_spread_40", "growth_exponent", "steps", "wall_time", "message")
 """The columns of ``imperfect.csv`` (SI units; amplitude a fraction; the perfect array's rows
-have amplitude 0 and seed 0). ``rays_*`` from the record's fields (:func:`extents_at`, at the
+have amplitude 0 and seed 0). ``t_nuc``: the first dry cell anywhere; ``t_spot``: the first
+at the defect (the dry spot grown from the origin). ``rays_*`` from the record's fields (:func:`extents_at`, at the
 first snapshot past the level, every :data:`OUTPUT_EVERY` steps): ``rays_anisotropy`` the mean
 extent along the four half-axes over that along the four half-diagonals, ``rays_spread``
 ``(max - min) / mean`` of the four half-axes' extents (0 on a perfect array)."""
@@ -96,7 +97,8 @@ def case_row(record_dir, name):
     record_dir = pathlib.Path(record_dir)
     sub = Config.from_toml(record_dir / f"{name}.toml").substrate
     row = morphology.case_row(record_dir, name)
-    row.update(amplitude=sub.jitter_position / sub.period, seed=sub.seed if sub.jittered else 0)
+    row.update(amplitude=sub.jitter_position / sub.period, seed=sub.seed if sub.jittered else 0,
+               t_spot=next((r["time"] for r in morphology.read(record_dir / f"{name}.csv") if r["A_spot"] > 0), None))
     fields = record_dir / f"{name}_fields"
     for level in morphology.LEVELS:
         found = extents_at(fields, level * sub.pillar_height) if fields.exists() else None

@@ -91,6 +91,8 @@ def test_the_table_joins_the_jittered_records_and_the_perfect_array(tmp_path):
     assert [(r["case"], r["amplitude"], r["seed"]) for r in rows] == [("dp050_p145", 0.0, 0),
                                                                      ("dp050_p145_j10_s2", pytest.approx(0.1), 2)]
     assert [r["growth_exponent"] for r in rows] == pytest.approx([1.2, 0.8], rel=1e-9)
+    # the first dry cell (here outside the spot) and the spot's own first row
+    assert [(r["t_nuc"], r["t_spot"]) for r in rows] == [(0.3, 0.35)] * 2
     assert (rec / "imperfect.csv").exists()
     (path,) = imperfect.figure(rows, tmp_path / "imperfect.png")
     assert path.stat().st_size > 0
