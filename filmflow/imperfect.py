@@ -211,6 +211,25 @@ def figure(rows, path):
     return _save(fig, path)
 
 
+def shapes(record_dir, names, path):
+    """The film thickness at r_cl_axis = 20 and 40 h_p of the recorded cases ``names`` (their
+    ``<name>_fields`` records in ``record_dir``), one row each
+    (:func:`filmflow.plots.figure5`), written to ``path``; returns ``[path]``."""
+    import shutil
+
+    from .config import Config
+    from .plots import figure5
+
+    record_dir = pathlib.Path(record_dir)
+    labels = []
+    for name in names:
+        sub = Config.from_toml(record_dir / f"{name}.toml").substrate
+        labels.append(f"d_p = {sub.period * 1e6:.0f} um, jitter {sub.jitter_position / sub.period:.0%}, "
+                      f"seed {sub.seed}")
+    (drawn,) = figure5(record_dir, [f"{n}_fields" for n in names], levels=morphology.LEVELS, labels=labels)
+    return [pathlib.Path(shutil.move(drawn, path))]
+
+
 def main(argv=None):
     parser = morphology.study_parser("python -m filmflow.imperfect", "Run the paper's case at a = 80 um on "
                                      "jittered pillar arrays (full plane) and tabulate the spread of t_edge and "

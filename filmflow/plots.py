@@ -247,9 +247,10 @@ def _snapshot_at_radius(run_dir, radius):
     return snaps.isel(time=hits[0]) if hits.size else None
 
 
-def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS):
-    """Film-thickness maps when ``r_cl_axis / h_p`` = ``levels``, one row per case, one colour bar;
-    the dry spot outlined in red, pillar tops in white, the time in each panel."""
+def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS, labels=None):
+    """Film-thickness maps when ``r_cl_axis / h_p`` = ``levels``, one row per case (``labels``
+    their row titles, default from the names), one colour bar; the dry spot outlined in red,
+    pillar tops in white, the time in each panel."""
     from matplotlib.colors import LogNorm
 
     out_dir = pathlib.Path(out_dir)
@@ -280,7 +281,7 @@ def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS):
                 ax.set_ylim(-view, view)
                 ax.set_aspect("equal")
             if ax is row[0]:
-                ax.set_ylabel(_label(name), fontsize=8)
+                ax.set_ylabel(_label(name) if labels is None else labels[i], fontsize=8)
             if i == 0:
                 ax.set_title(f"$r_{{cl}}/h_p$ = {level}")
     if mesh is not None:

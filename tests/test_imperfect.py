@@ -127,3 +127,16 @@ def test_a_recorded_case_row_reads_the_spread_of_the_spot_from_its_fields(tmp_pa
         assert row["rays_anisotropy_40"] > 0
     assert spread["dp025_rows4_plane"] < 0.05 < 0.5 < spread["dp025_rows4_plane_jitter2um"]
     assert imperfect.case_row(tmp_path, "dp025_rows4_plane_jitter2um")["amplitude"] == pytest.approx(0.08)
+
+
+def test_the_shapes_are_drawn_from_the_records_fields(tmp_path):
+    import pathlib
+    import shutil
+
+    records = pathlib.Path(__file__).parents[1] / "docs" / "records" / "medium"
+    name = "dp025_rows4_plane_jitter2um"
+    morphology.record_case(records / name, tmp_path, name)
+    shutil.copytree(records / name, tmp_path / f"{name}_fields")
+    (path,) = imperfect.shapes(tmp_path, [name], tmp_path / "shapes.png")
+    assert path == tmp_path / "shapes.png" and path.stat().st_size > 0
+    assert not (tmp_path / "figure5.png").exists()
