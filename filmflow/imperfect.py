@@ -224,7 +224,7 @@ def shapes(record_dir, names, path):
     labels = []
     for name in names:
         sub = Config.from_toml(record_dir / f"{name}.toml").substrate
-        labels.append(f"d_p = {sub.period * 1e6:.0f} um, jitter {sub.jitter_position / sub.period:.0%}, "
+        labels.append(f"{sub.period * 1e6:.0f} um, jitter {sub.jitter_position / sub.period:.0%}, "
                       f"seed {sub.seed}")
     (drawn,) = figure5(record_dir, [f"{n}_fields" for n in names], levels=morphology.LEVELS, labels=labels)
     return [pathlib.Path(shutil.move(drawn, path))]
