@@ -168,14 +168,12 @@ def extents_at(run_dir, radius):
 
     from .config import Config
     from .diagnostics import dry_threshold, spot_mask
-    from .io import open_run, snapshots
+    from .io import snapshot_at_radius
 
-    config = Config.from_toml(pathlib.Path(run_dir) / "config.toml")
-    snaps = snapshots(open_run(run_dir, full_plane=True))
-    hits = np.flatnonzero(snaps["r_cl_axis"].values >= radius)
-    if not hits.size:
+    frame = snapshot_at_radius(run_dir, radius)
+    if frame is None:
         return None
-    frame = snaps.isel(time=hits[0])
+    config = Config.from_toml(pathlib.Path(run_dir) / "config.toml")
     x, y = frame["x"].values, frame["y"].values
     h = frame["h"].transpose("x", "y").values
     topography = frame["topography"].transpose("x", "y").values

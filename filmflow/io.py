@@ -389,6 +389,14 @@ def snapshots(ds):
     return ds.isel(time=np.flatnonzero(ds["snapshot"].values == 1))
 
 
+def snapshot_at_radius(run_dir, radius):
+    """The full-plane dataset of the run in ``run_dir`` at its first field snapshot with
+    ``r_cl_axis >= radius`` (m), or None."""
+    snaps = snapshots(open_run(run_dir, full_plane=True))
+    hits = np.flatnonzero(snaps["r_cl_axis"].values >= radius)
+    return snaps.isel(time=hits[0]) if hits.size else None
+
+
 def read_diagnostics(run_dir):
     """The diagnostics of a run (directory or run.nc) as ``{column: float array}``, one entry
     per accepted step (the initial state first)."""

@@ -30,7 +30,7 @@ from .diagnostics import (
     dry_threshold,
     spot_mask,
 )
-from .io import open_run, snapshots
+from .io import open_run, snapshot_at_radius, snapshots
 
 UM = 1e6
 
@@ -239,14 +239,6 @@ def _label(name):
     return f"{label} ({variant.replace('_', ' ')})" if variant else label
 
 
-def _snapshot_at_radius(run_dir, radius):
-    """The full-plane dataset at the first snapshot with ``r_cl_axis >= radius`` (m), or None."""
-    ds = open_run(run_dir, full_plane=True)
-    snaps = snapshots(ds)
-    hits = np.flatnonzero(snaps["r_cl_axis"].values >= radius)
-    return snaps.isel(time=hits[0]) if hits.size else None
-
-
 def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS, labels=None):
     """Film-thickness maps when ``r_cl_axis / h_p`` = ``levels``, one row per case (``labels``
     their row titles, default from the names), one colour bar; the dry spot outlined in red,
@@ -264,7 +256,7 @@ def figure5(out_dir, names, pillar_height=1e-6, levels=ANISOTROPY_LEVELS, labels
         config = Config.from_toml(out_dir / name / "config.toml")
         view = 1.2 * UM * config.hertz_contact_radius
         for ax, level in zip(row, levels):
-            frame = _snapshot_at_radius(out_dir / name, level * pillar_height)
+            frame = snapshot_at_radius(out_dir / name, level * pillar_height)
             ax.set_xticks([])
             ax.set_yticks([])
             if frame is None:
