@@ -274,12 +274,24 @@ def edge_time(rows):
     return None
 
 
+MERGE_FRACTION = 0.25
+"""The fraction of the dry area outside the spot that, lost in one diagnostics step to the
+spot, marks a merge (:func:`merged`)."""
+
+
 def merged(prev, row):
     """Whether the dry spot joined dry base plane outside it between two diagnostics rows: the
-    dry area outside the spot, ``A_dry - A_spot``, at least halved (a moving contact line does not
-    shrink it; the rim of a small contact drains dry by itself and the spot then swallows it)."""
+    dry area outside the spot, ``O = A_dry - A_spot`` (m^2), fell by at least
+    :data:`MERGE_FRACTION` of itself and the spot grew by at least what ``O`` lost (the lost
+    dry area went into the spot). A moving contact line does not shrink ``O``; the rim of a
+    small contact or a jittered array's cells dry by themselves and the spot then swallows
+    some or all of them."""
     outside = prev["A_dry"] - prev.get("A_spot", prev["A_dry"])
-    return outside > 0 and row["A_dry"] - row.get("A_spot", row["A_dry"]) < 0.5 * outside
+    if outside <= 0:
+        return False
+    lost = outside - (row["A_dry"] - row.get("A_spot", row["A_dry"]))
+    gained = row.get("A_spot", row["A_dry"]) - prev.get("A_spot", prev["A_dry"])
+    return lost >= MERGE_FRACTION * outside and gained >= lost
 
 
 def anisotropy(rows, pillar_height, levels=ANISOTROPY_LEVELS):

@@ -148,6 +148,19 @@ def test_dewetting_summary_times_and_anisotropy_from_rows():
     assert none["t_nuc"] is None and none["t_edge"] is None and set(none["anisotropy"].values()) == {None}
 
 
+def test_a_partial_merge_is_a_merge_and_a_rewetting_is_not():
+    # a jittered array's spot swallows half the cells that dried outside it (the dry area
+    # outside falls from 5e-9 to 2.6e-9 m^2, the spot grows by that and more): a merge, which
+    # a test asking the outside area to halve would miss; outside dry film lost without the
+    # spot taking it (it rewetted), or a spot growing while outside cells nucleate, is not
+    prev = dict(A_dry=5.5e-9, A_spot=0.5e-9)
+    assert dg.merged(prev, dict(A_dry=5.7e-9, A_spot=3.1e-9))
+    assert not dg.merged(prev, dict(A_dry=3.1e-9, A_spot=0.5e-9))
+    assert not dg.merged(prev, dict(A_dry=6.5e-9, A_spot=0.9e-9))
+    # a loss under a quarter (the line running over one small patch) does not change the shape
+    assert not dg.merged(prev, dict(A_dry=5.5e-9, A_spot=1.4e-9))
+
+
 def test_anisotropy_is_not_read_across_a_merge_with_dry_film_outside_the_spot():
     # the spot grows 2 um per row with r_diag = r_axis / 1.5 while a dry rim outside it grows;
     # between t = 5 and 6 s the spot swallows the rim and r_cl_axis jumps from 14 to 38 um
