@@ -7,7 +7,7 @@
     filmflow movie DIR [--out FILE.mp4|FILE.gif] [--fps N]
     filmflow sweep SWEEP.toml --out DIR [--scheduler ADDRESS] [--workers N]
     filmflow paper --figure 5|7|8 --out DIR [--setting small|full] [--jobs N] [--scheduler ADDRESS]
-    filmflow compare CONFIG.toml --out DIR [--json] [--tolerances 1e-4,1e-6,1e-8]
+    filmflow compare CONFIG.toml --out DIR [--json] [--quiet] [--tolerances 1e-4,1e-6,1e-8]
 
 Bad input (configuration, output directory) is reported on stderr with exit code 2 before
 any work starts; a run that fails part-way exits with 1, keeps its files and says why.
@@ -172,7 +172,8 @@ def _compare(args):
         raise ValueError(f"{str(report_path)!r} exists; choose another --out or pass --overwrite")
     from .compare import compare  # FiPy: only once the input is known good
 
-    report = compare(config, args.out, tolerances=tolerances, reference_tolerance=args.reference_tolerance)
+    log = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
+    report = compare(config, args.out, tolerances=tolerances, reference_tolerance=args.reference_tolerance, log=log)
     if args.json:
         print(json.dumps(report, indent=2))
     elif not report["steps"]:
@@ -297,6 +298,7 @@ def _parser():
     p.add_argument("--tolerances", help="comma-separated fixed-point tolerances to sweep, e.g. 1e-4,1e-6,1e-8")
     p.add_argument("--reference-tolerance", type=float, default=None,
                    help="Newton tolerance (default: the smallest of solver.tolerance and --tolerances)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no line per replayed step")
     p.set_defaults(func=_compare)
 
     for p in runs:

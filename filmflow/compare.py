@@ -117,11 +117,12 @@ def _with_tolerance(config, tolerance):
     return dataclasses.replace(config, solver=dataclasses.replace(config.solver, tolerance=float(tolerance)))
 
 
-def _replay(model, initial, dts, order, stats=None, states=None):
+def _replay(model, initial, dts, order, stats=None, states=None, log=None, label=""):
     """Step ``model`` from ``initial`` through ``dts`` by the backward differences of ``order``
     (the driver's: the same base states, from this trajectory's own history); stops at the
     first failed step. With ``states`` (one per step), each step starts instead from the given
-    trajectory's state and history: the steps are then independent (a local comparison)."""
+    trajectory's state and history: the steps are then independent (a local comparison).
+    ``log``: called with a line per step (``label``, the step's time, dt, iterations, wall)."""
     from .stepcontrol import StepController
 
     out, state, failure = [], initial, None
@@ -131,6 +132,9 @@ def _replay(model, initial, dts, order, stats=None, states=None):
         base, dt_solve = control.problem(state, dt)
         result = model.step(base, dt_solve, state)
         wall = _time.perf_counter() - t0
+        if log is not None:
+            log(f"{label}: step {k + 1}/{len(dts)}, t = {state.time + dt:.6g} s, dt = {dt:.3g} s, "
+                f"{result.iterations} iterations, {wall:.1f} s" + ("" if result.converged else ": failed"))
         if not result.converged:
             failure = f"t = {state.time:.6g} s, dt = {dt:.3g} s: {result.message}"
             break
@@ -167,7 +171,8 @@ def _agreement(rms, tol_a, tol_b):
     return bound, ratio
 
 
-def compare(config, out=None, tolerances=None, reference_tolerance=None, monolithic_options=None, local=True):
+def compare(config, out=None, tolerances=None, reference_tolerance=None, monolithic_options=None, local=True,
+            log=None):
     """Run both schemes on ``config`` (see the module docstring); returns the compare.json
     dictionary and, when ``out`` is given, writes it and the two plots there.
 
@@ -175,6 +180,8 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     ``solver.tolerance`` and ``tolerances``). ``tolerances``: fixed-point tolerances for the
     sweep. ``monolithic_options``: keyword arguments of :class:`MonolithicFilm`. ``local``: also
     solve each accepted step by Newton from the fixed point's own state (``report["local"]``).
+    ``log``: called with a line per phase and per replayed step (None: silent); the fixed
+    point's run then draws the driver's progress bar.
     """
     from .coupling import CoupledFilm
     from .driver import RunError, run
@@ -190,7 +197,7 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     recorder = _Recorder(seq_model)
     seq_message = "completed"
     try:
-        summary = run(recorder)
+        summary = run(recorder, progress=log is not None)
     except RunError as err:
         seq_message, summary = f"sequential run failed: {err}", err.summary
     rejected = summary.rejected
@@ -209,8 +216,10 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
 
     # 2. the monolithic reference over the same steps
     mono = MonolithicFilm(CoupledFilm.from_config(config), tolerance=ref_tol, **(monolithic_options or {}))
+    if log is not None:
+        log(f"fixed point: {len(seq)} accepted steps ({seq_message}); Newton to {ref_tol:.3g} over the same steps")
     mono_steps, mono_failure = _replay(mono, mono.initial_state(), dts, config.time.order,
-                                       stats=lambda: mono.last_stats)
+                                       stats=lambda: mono.last_stats, log=log, label="Newton trajectory")
     n = len(mono_steps)
     grid, force = seq_model.grid, seq_model.force
     rel_h, rel_load = _differences(grid, force, seq[:n], mono_steps)
@@ -268,7 +277,8 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     local_steps, local_failure = [], None
     if local:
         local_steps, local_failure = _replay(mono, recorder.initial, dts[:n], config.time.order,
-                                             states=[s["result"].state for s in seq[:n]])
+                                             states=[s["result"].state for s in seq[:n]], log=log,
+                                             label="Newton from the fixed point's states")
     rms_local = rms_differences(seq[:len(local_steps)], local_steps)
     step_tol = tol_seq + ref_tol
     report["local"] = {
@@ -287,7 +297,8 @@ def compare(config, out=None, tolerances=None, reference_tolerance=None, monolit
     sweep = []
     for tol in tolerances:
         model = CoupledFilm.from_config(_with_tolerance(config, tol))
-        steps, failure = _replay(model, model.initial_state(), dts[:n], config.time.order)
+        steps, failure = _replay(model, model.initial_state(), dts[:n], config.time.order, log=log,
+                                 label=f"fixed point at {tol:.3g}")
         dh, dl = _differences(grid, force, steps, mono_steps)
         dr = rms_differences(steps, mono_steps)
         bound, ratio = _agreement(dr, tol, ref_tol)

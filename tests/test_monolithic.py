@@ -176,7 +176,11 @@ def test_compare_command_writes_the_report_and_plots(tmp_path, capsys):
     code = main(["compare", str(path), "--out", str(tmp_path / "cmp"), "--json", "--tolerances", "1e-4"])
     assert code == 0
     saved = json.loads((tmp_path / "cmp" / "compare.json").read_text())
-    assert json.loads(capsys.readouterr().out) == saved
+    captured = capsys.readouterr()
+    assert json.loads(captured.out) == saved
+    # progress on stderr, a line per replayed step of each phase
+    for phase in ("Newton trajectory", "Newton from the fixed point's states", "fixed point at 0.0001"):
+        assert f"{phase}: step 3/3, t = 0.0003 s" in captured.err
     for key in ("max_rel_diff_h", "max_rel_diff_load", "t_nuc_sequential", "t_nuc_monolithic", "steps",
                 "iterations_sequential", "iterations_monolithic", "wall_sequential", "wall_monolithic"):
         assert key in saved
