@@ -19,7 +19,7 @@ residual R of paper eq 2 is exact at every iterate. Each iteration:
    Otherwise (periodic operator, or the fallback) dh from the film form and ``dq = K(dh - dD)``
    at constant load by a loose conjugate-gradient solve;
 3. Anderson mixing of (q, D) over the last ``anderson_depth`` iterates, the least squares
-   taken in the relative change of h.
+   taken in the relative change of h, restarted when the operators are reassembled.
 
 Converged when the error the change ``RMS(dh / h)`` implies, ``change / (1 - rho)`` at the
 contraction rate rho of the last two changes (RATE_MAX), is below ``tolerance`` (and the
@@ -172,6 +172,15 @@ RATE_MAX = 0.9
 # above the tolerance) halved the step, and the step after it again (as reported, a
 # hand-written paper-scale case at solver.tolerance = 1e-6 stalled from dt = 5e-7 to 2e-9 s).
 STALL_ACCEPT = 3.0
+# Anderson's history is of one fixed-point map, x -> x + P(x)^-1 r(x). A reassembly of the
+# increment operators P changes the map little where it follows the mobility, much where a
+# stiff cell (-Pi' > STIFF_OVER_ELASTIC a, varying as h^-(n+1)) moved: then the history
+# restarts. Mixed across such a reassembly, the old pairs held the few cells of a nucleating
+# spot (collapsing onto the repulsive branch) at 3-8% changes per iteration, the iteration
+# stalled and the step was retried shorter. Restarted at every reassembly, a flat-punch start
+# (no wetting, operators reassembled nearly every iteration) stalled instead (docs/numerics.md
+# section 2.2).
+RESTART_ON_ASSEMBLY = True
 
 
 def _rms(a):
@@ -218,7 +227,8 @@ class FixedPoint:
     the distributive increment k0 follows the thin film's crossover, within ``pi / (n dx)`` for
     n between them; FixedPoint.film_wavenumber), ``stall_accept`` (a stalled iteration whose
     best iterate met every test to this factor times the tolerance is returned as converged,
-    ``stalled`` set; 1 or less: never; see STALL_ACCEPT).
+    ``stalled`` set; 1 or less: never; see STALL_ACCEPT), ``restart_on_assembly`` (the
+    Anderson history restarts when the operators are reassembled; RESTART_ON_ASSEMBLY).
     """
 
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-1,
@@ -227,11 +237,12 @@ class FixedPoint:
                  thin_cells=THIN_CELLS, thin_fraction=THIN_FRACTION, traction_fraction=TRACTION_FRACTION,
                  film_form_cells=FILM_FORM_CELLS, distributive_cells=DISTRIBUTIVE_CELLS,
                  distributive_cells_max=DISTRIBUTIVE_CELLS_MAX, residual_factor=RESIDUAL_FACTOR,
-                 patch_fraction=PATCH_FRACTION, stall_accept=STALL_ACCEPT):
+                 patch_fraction=PATCH_FRACTION, stall_accept=STALL_ACCEPT, restart_on_assembly=RESTART_ON_ASSEMBLY):
         self.equations = equations
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
         self.anderson_depth = int(anderson_depth)
+        self.restart_on_assembly = bool(restart_on_assembly)
         self.traction_tolerance = float(traction_tolerance)
         self.reassemble = float(reassemble)
         self.max_norm_factor = float(max_norm_factor)
@@ -418,8 +429,8 @@ class FixedPoint:
         # the start moved to carry the load exactly (the increments keep the start's load)
         q, apex = e.carrying_the_load(start.q, start.apex)
         mixer = Anderson(self.anderson_depth)
-        history, stats = [], {"assemblies": 0, "gmres": 0, "cg": 0, "backtracks": 0, "distributive": distributive,
-                              "trace": []}
+        history, stats = [], {"assemblies": 0, "restarts": 0, "gmres": 0, "cg": 0, "backtracks": 0,
+                              "distributive": distributive, "trace": []}
         self.last_stats = stats
         h_assembled = None
         h, w = e.thickness(q, apex)
@@ -470,8 +481,15 @@ class FixedPoint:
                 mixer = Anderson(self.anderson_depth)
                 continue
             previous = (q, apex, residual)
-            if h_assembled is None or np.max(np.abs(np.log(h / h_assembled))) > self.reassemble:
+            moved = None if h_assembled is None else np.abs(np.log(h / h_assembled))
+            if moved is None or np.max(moved) > self.reassemble:
+                # a stiff cell's -Pi' varies as h^-(n+1): its move invalidates the history
+                restart = (self.restart_on_assembly and moved is not None and distributive and self._stiff is not None
+                           and self._stiff.any() and np.max(moved[self._stiff]) > self.reassemble)
                 self.assemble(h, dpi, dt, p, distributive)
+                if restart:
+                    mixer = Anderson(self.anderson_depth)
+                    stats["restarts"] += 1
                 h_assembled = h.copy()
                 stats["assemblies"] += 1
             gmres_before = self.linear_iterations

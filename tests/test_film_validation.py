@@ -314,6 +314,17 @@ def flat_punch_march(model, steps=8):
     return start, state
 
 
+def test_reassemblies_without_stiff_cells_keep_the_anderson_history():
+    # the flat-punch start reassembles the increment operators within its first step; no cell
+    # is stiff (no wetting), so the mixing keeps its history (restarted at every reassembly,
+    # this step stalled at nu = 0.3: contraction 0.93, residual 0.1 after 12 iterations)
+    model = soft_model(32, 2.5 * A, poisson=0.3, tolerance=1e-8, max_iterations=150)
+    res = model.step(model.state_from_thickness(model.g0 + GAP, 0.0), 1e-4)
+    stats = model.scheme.last_stats
+    assert res.converged, res.message
+    assert stats["assemblies"] > 1 and stats["restarts"] == 0, stats["assemblies"]
+
+
 def test_surface_velocity_term_at_nu_03():
     """Flat-punch start, to 4.9 ms (the load concentrates at the centre: p_c -> 0.8 p0), with
     and without the tangential surface-velocity term, on the plane and on the independent ring
