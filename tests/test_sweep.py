@@ -76,9 +76,9 @@ def test_four_cases_on_a_local_cluster_one_failing_then_rerun_with_one_killed(tm
     out = tmp_path / "out"
     assert main(["sweep", str(path), "--out", str(out), "--workers", "2"]) == 1
     captured = capsys.readouterr()
-    assert "1 of 4 cases failed" in captured.err
     with open(out / "summary.csv") as f:
         rows = list(csv.DictReader(f))
+    assert "1 of 4 cases failed" in captured.err, [(r["case"], r["status"], r["message"]) for r in rows]
     assert [r["status"] for r in rows] == ["completed", "completed", "failed", "completed"]
     assert "dt_min" in rows[2]["message"] and rows[2]["load.force"] == "0.00031"
     from filmflow import __version__
