@@ -19,7 +19,8 @@ residual R of paper eq 2 is exact at every iterate. Each iteration:
    Otherwise (periodic operator, or the fallback) dh from the film form and ``dq = K(dh - dD)``
    at constant load by a loose conjugate-gradient solve;
 3. Anderson mixing of (q, D) over the last ``anderson_depth`` iterates, the least squares
-   taken in the relative change of h, restarted when the operators are reassembled.
+   taken in the relative change of h, restarted when the operators are reassembled after a
+   stiff cell moved.
 
 Converged when the error the change ``RMS(dh / h)`` implies, ``change / (1 - rho)`` at the
 contraction rate rho of the last two changes (RATE_MAX), is below ``tolerance`` (and the
@@ -228,7 +229,8 @@ class FixedPoint:
     n between them; FixedPoint.film_wavenumber), ``stall_accept`` (a stalled iteration whose
     best iterate met every test to this factor times the tolerance is returned as converged,
     ``stalled`` set; 1 or less: never; see STALL_ACCEPT), ``restart_on_assembly`` (the
-    Anderson history restarts when the operators are reassembled; RESTART_ON_ASSEMBLY).
+    Anderson history restarts when the operators are reassembled after a stiff cell moved;
+    RESTART_ON_ASSEMBLY).
     """
 
     def __init__(self, equations, tolerance=1e-6, max_iterations=60, anderson_depth=20, linear_tolerance=1e-1,
